@@ -1,0 +1,159 @@
+// The sph command line: parses arguments and calls the libraries. Exit statuses:
+// 0 success, 2 bad input (case file, --set, arguments), 3 the run went unstable,
+// 4 a file could not be written or read mid-run.
+#include <omp.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "io/case.h"
+#include "io/run.h"
+#include "io/vtk_io.h"
+#include "solver/errors.h"
+#include "solver/simulation.h"
+
+#ifndef SPH_VERSION
+#define SPH_VERSION "unknown"
+#endif
+
+namespace fs = std::filesystem;
+
+namespace {
+
+enum Exit { kOk = 0, kBadInput = 2, kUnstable = 3, kIoError = 4 };
+
+// A folder we may write into: it exists and is writable, or can be created. Checked before
+// anything is written, so a bad -o changes nothing.
+void check_output_folder(const fs::path& out) {
+  std::error_code ec;
+  fs::path p = fs::absolute(out, ec);
+  if (fs::exists(p, ec) && !fs::is_directory(p, ec))
+    throw sph::io::CaseError("-o " + out.string() + ": exists and is not a folder");
+  while (!p.empty() && !fs::exists(p, ec)) p = p.parent_path();
+  if (access(p.c_str(), W_OK) != 0)
+    throw sph::io::CaseError("-o " + out.string() + ": cannot write into " + p.string());
+}
+
+int cmd_run(const std::string& case_file, const std::string& out,
+            const std::vector<std::string>& sets, int threads, bool quiet) {
+  const sph::io::Case c = sph::io::load_case(case_file, sets);
+  check_output_folder(out);
+  sph::io::RunOptions o;
+  o.out = out;
+  o.threads = threads;
+  o.progress = !quiet && isatty(STDOUT_FILENO);
+  o.console = quiet ? nullptr : &std::cout;
+  o.version = SPH_VERSION;
+  sph::io::run_case(c, o);
+  return kOk;
+}
+
+std::string sec(double s) {
+  std::ostringstream o;
+  o << std::setprecision(4) << s << " s";
+  return o.str();
+}
+
+int cmd_info(const std::string& case_file, const std::vector<std::string>& sets, int threads) {
+  const sph::io::Case c = sph::io::load_case(case_file, sets);
+  const sph::SceneDef& s = c.scene;
+  std::cout << "case " << s.name << " (" << case_file << ")\n\nparameters (resolved):\n"
+            << sph::io::describe_parameters(c);
+  sph::Simulation sim(s, threads);
+  sim.evaluate();
+  const std::size_t n = sim.particles().size();
+  std::cout << "\nparticles: " << n << " (mass " << s.fluid.particle_mass << " kg each, "
+            << s.fluid.particle_mass * double(n) << " kg in all)\n";
+  const double mib = double(sim.memory_bytes()) / (1024.0 * 1024.0);
+  std::cout << "memory: solver state " << std::setprecision(4) << mib << " MiB ("
+            << (n ? double(sim.memory_bytes()) / double(n) : 0.0) << " bytes/particle)\n";
+  const auto frames = sph::io::frame_times(s.time);
+  std::cout << "frames: " << frames.size() << " to t = " << frames.back() << " s, about "
+            << std::llround(s.time.end / s.time.dt) << " steps\n";
+
+  // Limits now (t = 0) and with the speed a fluid of this height reaches falling freely.
+  sph::StepLimits now = sim.limits();
+  double lo = 0, hi = 0;
+  bool any = false;
+  for (const sph::Vec3& x : sim.particles().position) {
+    const float up = -sph::dot(x, s.gravity) / std::max(sph::length(s.gravity), 1e-30f);
+    lo = any ? std::min<double>(lo, up) : up;
+    hi = any ? std::max<double>(hi, up) : up;
+    any = true;
+  }
+  const double vfall = std::sqrt(2.0 * sph::length(s.gravity) * (hi - lo));
+  const double cfl_fall = 0.2 * s.particles.support_radius / (now.sound_speed + vfall);
+  std::cout << "\ntime-step limits (h = support radius " << s.particles.support_radius << " m):\n"
+            << "  speed of sound c = sqrt(k) = " << now.sound_speed << " m/s\n"
+            << "  CFL      0.2 h / (c + v_max)      " << sec(now.cfl) << " at t = 0; "
+            << sec(cfl_fall) << " at the free-fall speed sqrt(2 g H) = " << vfall
+            << " m/s of the fluid's height\n"
+            << "  viscous  0.03 h^2 rho0 / mu       " << sec(now.viscous) << "\n"
+            << "  force    0.177 sqrt(h / a_max)    " << sec(now.force) << " (a_max = "
+            << now.max_acceleration << " m/s^2 at t = 0)\n";
+  const double dt = s.time.dt;
+  struct L { const char* name; double v; } lims[] = {
+      {"CFL (at the free-fall speed)", cfl_fall}, {"viscous", now.viscous}, {"force", now.force}};
+  bool warned = false;
+  for (const L& l : lims)
+    if (dt > l.v) {
+      std::cout << "warning: time.dt = " << dt << " s exceeds the " << l.name << " limit "
+                << sec(l.v) << "; use --set time.dt=" << std::setprecision(2) << 0.9 * l.v
+                << std::setprecision(6) << " or smaller\n";
+      warned = true;
+    }
+  if (!warned) std::cout << "time.dt = " << dt << " s is within every limit\n";
+  return kOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"sph: Smoothed Particle Hydrodynamics (Mueller et al. 2003) to ParaView datasets"};
+  app.set_version_flag("--version", SPH_VERSION);
+  app.require_subcommand(1);
+
+  std::string case_file, out = "out";
+  std::vector<std::string> sets;
+  int threads = omp_get_num_procs();
+  bool quiet = false;
+
+  CLI::App* run = app.add_subcommand("run", "simulate a case into an output folder");
+  run->add_option("case", case_file, "case file (JSON)")->required();
+  run->add_option("-o,--out", out, "output folder (created if missing)")->capture_default_str();
+  run->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
+  run->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024))->capture_default_str();
+  run->add_flag("--quiet", quiet, "print nothing but errors (the log still gets everything)");
+
+  CLI::App* info = app.add_subcommand("info", "resolved parameters, particle count, memory, dt limits");
+  info->add_option("case", case_file, "case file (JSON)")->required();
+  info->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
+  info->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? kOk : kBadInput;
+  }
+
+  try {
+    if (*run) return cmd_run(case_file, out, sets, threads, quiet);
+    if (*info) return cmd_info(case_file, sets, threads);
+  } catch (const sph::io::CaseError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const sph::UnstableError& e) {
+    std::cerr << "unstable: " << e.what() << "\n";
+    return kUnstable;
+  } catch (const sph::io::IoError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kIoError;
+  }
+  return kOk;
+}

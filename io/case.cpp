@@ -1,0 +1,502 @@
+#include "io/case.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cstdlib>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+namespace sph::io {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Allowed values of a number: lo < x (or <=) and x < hi (or <=).
+struct Range {
+  double lo, hi;
+  bool lo_open = false, hi_open = false;
+  bool contains(double x) const {
+    return std::isfinite(x) && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
+  }
+  std::string text(const std::string& key) const {
+    std::ostringstream s;
+    s << std::setprecision(10);
+    if (std::isfinite(lo)) s << lo << (lo_open ? " < " : " <= ");
+    s << key;
+    if (std::isfinite(hi)) s << (hi_open ? " < " : " <= ") << hi;
+    return s.str();
+  }
+};
+Range open_lo(double lo, double hi) { return {lo, hi, true, false}; }
+
+std::string show(const json& j) {
+  std::string s = j.dump();
+  return s.size() > 60 ? s.substr(0, 57) + "..." : s;
+}
+
+const char* type_name(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: return "a boolean";
+    case json::value_t::string: return "a string";
+    case json::value_t::array: return "an array";
+    case json::value_t::object: return "an object";
+    default: return "a number";
+  }
+}
+
+// The one list of parameters. A visitor V gets each with its key path, a reference to the value
+// (holding its default), its unit, its allowed range and a short description.
+template <class V>
+void describe(V& v, Case& c) {
+  SceneDef& s = c.scene;
+  v.text("name", s.name, {}, "scene name, shown in messages and the log");
+  v.vec3("domain.min", s.domain.min, "m", Range{-1e7, 1e7}, "lower corner of the walled box");
+  v.vec3("domain.max", s.domain.max, "m", Range{-1e7, 1e7}, "upper corner of the walled box");
+  v.number("fluid.rest_density", s.fluid.rest_density, "kg/m^3", open_lo(0, 1e6),
+           "rest density rho0 (water 1000)");
+  v.number("fluid.stiffness", s.fluid.stiffness, "m^2/s^2", open_lo(0, 1e12),
+           "k in p = k (rho - rho0); the squared speed of sound");
+  v.number("fluid.viscosity", s.fluid.viscosity, "Pa s", Range{0, 1e9},
+           "dynamic viscosity mu of Mueller's viscosity force");
+  v.number("fluid.particle_mass", s.fluid.particle_mass, "kg", Range{0, 1e9},
+           "mass of one particle; 0 = rest_density * spacing^3");
+  v.number("particles.spacing", s.particles.spacing, "m", open_lo(0, 1e5),
+           "initial lattice spacing of the fluid blocks");
+  v.number("particles.radius", s.particles.radius, "m", Range{0, 1e5},
+           "collision radius: centres stay this far inside the walls");
+  v.number("particles.support_radius", s.particles.support_radius, "m", open_lo(0, 1e5),
+           "kernel support radius h (W = 0 beyond h), typically 2-3 spacings");
+  v.boxes("particles.blocks", s.particles.blocks, "m", "boxes filled with fluid at t = 0");
+  v.vec3("particles.initial_velocity", s.particles.initial_velocity, "m/s", Range{-1e5, 1e5},
+         "velocity of every particle at t = 0");
+  v.vec3("gravity", s.gravity, "m/s^2", Range{-1e5, 1e5}, "gravitational acceleration (y is up)");
+  v.number("walls.damping", s.wall_damping, "1", Range{0, 1},
+           "fraction of the normal speed a wall reflects");
+  v.number("time.dt", s.time.dt, "s", open_lo(0, 1e3), "fixed time step");
+  v.number("time.end", s.time.end, "s", Range{0, 1e7}, "simulated end time");
+  v.number("time.frame_interval", s.time.frame_interval, "s", open_lo(0, 1e7),
+           "simulated time between written frames");
+  v.text("output.format", c.output.format, {"vtp", "vtu"}, "particle file format");
+  v.boolean("output.compress", c.output.compress, "zlib-compress the binary arrays");
+}
+
+// ---- reading -------------------------------------------------------------------------------
+
+class Reader {
+ public:
+  Reader(const json& root, std::string source) : root_(root), source_(std::move(source)) {}
+
+  template <class T>
+  void number(const std::string& key, T& out, const char* unit, Range r, const char*) {
+    const json* j = find(key);
+    if (!j) return;
+    if (!j->is_number())
+      fail(key + " must be a number (" + unit + "), got " + type_name(*j) + " " + show(*j));
+    check_range(key, j->get<double>(), unit, r);
+    out = static_cast<T>(j->get<double>());
+  }
+  void vec3(const std::string& key, Vec3& out, const char* unit, Range r, const char*) {
+    const json* j = find(key);
+    if (!j) return;
+    out = read_vec3(key, *j, unit, r);
+  }
+  void text(const std::string& key, std::string& out, std::vector<std::string> allowed,
+            const char*) {
+    const json* j = find(key);
+    if (!j) return;
+    if (!j->is_string()) fail(key + " must be a string, got " + type_name(*j) + " " + show(*j));
+    const std::string s = j->get<std::string>();
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
+      fail(key + " = \"" + s + "\" is not allowed: use one of " + list);
+    }
+    out = s;
+  }
+  void boolean(const std::string& key, bool& out, const char*) {
+    const json* j = find(key);
+    if (!j) return;
+    if (!j->is_boolean())
+      fail(key + " must be true or false, got " + type_name(*j) + " " + show(*j));
+    out = j->get<bool>();
+  }
+  void boxes(const std::string& key, std::vector<Box>& out, const char* unit, const char*) {
+    const json* j = find(key);
+    if (!j) return;
+    if (!j->is_array())
+      fail(key + " must be an array of {\"min\": [x, y, z], \"max\": [x, y, z]}, got " +
+           type_name(*j));
+    out.clear();
+    for (std::size_t i = 0; i < j->size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      const json& b = (*j)[i];
+      if (!b.is_object()) fail(k + " must be an object {\"min\": [x, y, z], \"max\": [x, y, z]}");
+      for (const auto& [name, _] : b.items())
+        if (name != "min" && name != "max")
+          fail("unknown key " + k + "." + name + ": a block has only \"min\" and \"max\"");
+      if (!b.contains("min") || !b.contains("max")) fail(k + " needs both \"min\" and \"max\"");
+      Box box{read_vec3(k + ".min", b["min"], unit, Range{-1e7, 1e7}),
+              read_vec3(k + ".max", b["max"], unit, Range{-1e7, 1e7})};
+      for (int a = 0; a < 3; ++a)
+        if (!(box.min[a] < box.max[a]))
+          fail(k + ": min must be below max on every axis (axis " + "xyz"[a] + ": " +
+               num(box.min[a]) + " >= " + num(box.max[a]) + ")");
+      out.push_back(box);
+    }
+  }
+
+  const std::set<std::string>& known() const { return known_; }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw CaseError(source_ + ": " + what);
+  }
+  static std::string num(double x) {
+    std::ostringstream s;
+    s << std::setprecision(10) << x;
+    return s.str();
+  }
+
+ private:
+  const json* find(const std::string& key) {
+    known_.insert(key);
+    const json* j = &root_;
+    std::size_t pos = 0;
+    while (true) {
+      const std::size_t dot = key.find('.', pos);
+      const std::string part = key.substr(pos, dot - pos);
+      if (!j->is_object()) {
+        fail(key.substr(0, pos - 1) + " must be an object, got " + type_name(*j));
+      }
+      auto it = j->find(part);
+      if (it == j->end()) return nullptr;
+      j = &*it;
+      if (dot == std::string::npos) return j;
+      pos = dot + 1;
+    }
+  }
+  void check_range(const std::string& key, double x, const char* unit, Range r) const {
+    if (!r.contains(x))
+      fail(key + " = " + num(x) + " is out of range: allowed " + r.text(key) + " (" + unit + ")");
+  }
+  Vec3 read_vec3(const std::string& key, const json& j, const char* unit, Range r) const {
+    if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() ||
+        !j[2].is_number())
+      fail(key + " must be an array of 3 numbers [x, y, z] (" + unit + "), got " + show(j));
+    Vec3 v;
+    for (int a = 0; a < 3; ++a) {
+      check_range(key + "[" + std::to_string(a) + "]", j[a].get<double>(), unit, r);
+      v[a] = static_cast<float>(j[a].get<double>());
+    }
+    return v;
+  }
+
+  const json& root_;
+  std::string source_;
+  std::set<std::string> known_;
+};
+
+// Keys the loader knows, collected by visiting with a do-nothing visitor.
+struct KeyCollector {
+  std::vector<std::string> keys;
+  template <class T>
+  void number(const std::string& k, T&, const char*, Range, const char*) { keys.push_back(k); }
+  void vec3(const std::string& k, Vec3&, const char*, Range, const char*) { keys.push_back(k); }
+  void text(const std::string& k, std::string&, std::vector<std::string>, const char*) {
+    keys.push_back(k);
+  }
+  void boolean(const std::string& k, bool&, const char*) { keys.push_back(k); }
+  void boxes(const std::string& k, std::vector<Box>&, const char*, const char*) {
+    keys.push_back(k);
+  }
+};
+
+std::vector<std::string> known_keys() {
+  Case c;
+  KeyCollector kc;
+  describe(kc, c);
+  return kc.keys;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> d(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) d[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t prev = d[0];
+    d[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cur = d[j];
+      d[j] = std::min({d[j] + 1, d[j - 1] + 1, prev + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      prev = cur;
+    }
+  }
+  return d[b.size()];
+}
+
+std::string suggestion(const std::string& key) {
+  std::string best;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const std::string& k : known_keys()) {
+    const std::size_t d = edit_distance(key, k);
+    if (d < best_d) best_d = d, best = k;
+  }
+  return best_d <= std::max<std::size_t>(3, key.size() / 3) ? " (did you mean " + best + "?)"
+                                                            : "";
+}
+
+bool is_prefix_of_known(const std::string& path) {
+  for (const std::string& k : known_keys())
+    if (k == path || k.rfind(path + ".", 0) == 0) return true;
+  return false;
+}
+
+void check_unknown(const json& j, const std::string& prefix, const Reader& r) {
+  if (!j.is_object()) return;
+  for (const auto& [name, value] : j.items()) {
+    const std::string path = prefix.empty() ? name : prefix + "." + name;
+    if (prefix.empty() && name == "provenance") continue;  // written by sph, ignored
+    if (r.known().count(path)) continue;
+    if (!is_prefix_of_known(path)) {
+      std::string allowed;
+      for (const std::string& k : known_keys())
+        if (prefix.empty() || k.rfind(prefix + ".", 0) == 0) {
+          const std::string rest = prefix.empty() ? k : k.substr(prefix.size() + 1);
+          const std::string head = rest.substr(0, rest.find('.'));
+          if (allowed.find("\"" + head + "\"") == std::string::npos)
+            allowed += (allowed.empty() ? "\"" : ", \"") + head + "\"";
+        }
+      r.fail("unknown key " + path + suggestion(path) + "; allowed here: " + allowed);
+    }
+    if (!value.is_object())
+      r.fail(path + " must be an object, got " + type_name(value) + " " + show(value));
+    check_unknown(value, path, r);
+  }
+}
+
+std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t byte) {
+  std::size_t line = 1, col = 1;
+  for (std::size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
+    if (text[i] == '\n') ++line, col = 1;
+    else ++col;
+  }
+  return {line, col};
+}
+
+void apply_override(json& root, const std::string& assignment, const std::string& source) {
+  const std::size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw CaseError("--set " + assignment + ": expected key.path=value, e.g. time.dt=0.001");
+  const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  const auto keys = known_keys();
+  if (std::find(keys.begin(), keys.end(), key) == keys.end())
+    throw CaseError("--set " + assignment + ": unknown key " + key + suggestion(key));
+  json value = json::parse(text, nullptr, false);
+  if (value.is_discarded()) value = text;  // a bare word is a string: --set output.format=vtu
+  json* j = &root;
+  std::size_t pos = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', pos);
+    const std::string part = key.substr(pos, dot - pos);
+    if (!j->is_object())
+      throw CaseError(source + ": " + key.substr(0, pos - 1) + " must be an object");
+    if (dot == std::string::npos) {
+      (*j)[part] = value;
+      return;
+    }
+    j = &(*j)[part];
+    if (j->is_null()) *j = json::object();
+    pos = dot + 1;
+  }
+}
+
+// Checks that involve more than one parameter.
+void check_consistency(const Case& c, const Reader& r) {
+  const SceneDef& s = c.scene;
+  for (int a = 0; a < 3; ++a)
+    if (!(s.domain.min[a] < s.domain.max[a]))
+      r.fail(std::string("domain.min must be below domain.max on every axis (axis ") + "xyz"[a] +
+             ": " + Reader::num(s.domain.min[a]) + " >= " + Reader::num(s.domain.max[a]) + ")");
+  for (int a = 0; a < 3; ++a)
+    if (2 * s.particles.radius >= s.domain.max[a] - s.domain.min[a])
+      r.fail("particles.radius = " + Reader::num(s.particles.radius) +
+             " leaves no room inside the domain: allowed particles.radius < half the domain's "
+             "smallest side (" +
+             Reader::num(0.5 * (s.domain.max[a] - s.domain.min[a])) + " m)");
+  for (std::size_t i = 0; i < s.particles.blocks.size(); ++i) {
+    const Box& b = s.particles.blocks[i];
+    if (!s.domain.contains(b.min) || !s.domain.contains(b.max))
+      r.fail("particles.blocks[" + std::to_string(i) + "] reaches outside the domain: every " +
+             "block must lie within domain.min .. domain.max");
+  }
+  if (s.particles.support_radius < s.particles.spacing)
+    r.fail("particles.support_radius = " + Reader::num(s.particles.support_radius) +
+           " is below particles.spacing = " + Reader::num(s.particles.spacing) +
+           ": particles would have no neighbours; allowed support_radius >= spacing (2 to 3 "
+           "spacings is usual)");
+  const std::size_t n = particle_count(s);
+  constexpr std::size_t kMaxParticles = 500'000'000;
+  if (n > kMaxParticles)
+    r.fail("particles.blocks hold " + std::to_string(n) + " particles at spacing " +
+           Reader::num(s.particles.spacing) + " m: at most " + std::to_string(kMaxParticles) +
+           " are allowed");
+  const double frames = s.time.end / s.time.frame_interval;
+  if (frames > 1e6)
+    r.fail("time.end / time.frame_interval = " + Reader::num(frames) +
+           " frames: at most 1000000 are allowed");
+  if (s.time.end / s.time.dt > 1e10)
+    r.fail("time.end / time.dt = " + Reader::num(s.time.end / s.time.dt) +
+           " steps: at most 1e10 are allowed");
+}
+
+// ---- writing -------------------------------------------------------------------------------
+
+// A float written as the shortest decimal that reads back to the same float (0.6, not
+// 0.60000002384185791), so a resolved case reads as the user wrote it and round-trips exactly.
+double clean(float x) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x);
+  return std::strtod(std::string(buf, res.ptr).c_str(), nullptr);
+}
+double clean(double x) { return x; }
+
+class Writer {
+ public:
+  json root = json::object();
+  template <class T>
+  void number(const std::string& k, T& v, const char*, Range, const char*) { at(k) = clean(v); }
+  void vec3(const std::string& k, Vec3& v, const char*, Range, const char*) {
+    at(k) = json::array({clean(v.x), clean(v.y), clean(v.z)});
+  }
+  void text(const std::string& k, std::string& v, std::vector<std::string>, const char*) {
+    at(k) = v;
+  }
+  void boolean(const std::string& k, bool& v, const char*) { at(k) = v; }
+  void boxes(const std::string& k, std::vector<Box>& v, const char*, const char*) {
+    json a = json::array();
+    for (const Box& b : v)
+      a.push_back({{"min", {clean(b.min.x), clean(b.min.y), clean(b.min.z)}},
+                   {"max", {clean(b.max.x), clean(b.max.y), clean(b.max.z)}}});
+    at(k) = a;
+  }
+
+ private:
+  json& at(const std::string& key) {
+    json* j = &root;
+    std::size_t pos = 0;
+    while (true) {
+      const std::size_t dot = key.find('.', pos);
+      j = &(*j)[key.substr(pos, dot - pos)];
+      if (dot == std::string::npos) return *j;
+      pos = dot + 1;
+    }
+  }
+};
+
+class Describer {
+ public:
+  std::ostringstream out;
+  template <class T>
+  void number(const std::string& k, T& v, const char* unit, Range r, const char* doc) {
+    line(k, Reader::num(clean(v)), unit, r.text("x"), doc);
+  }
+  void vec3(const std::string& k, Vec3& v, const char* unit, Range, const char* doc) {
+    line(k, "[" + Reader::num(clean(v.x)) + ", " + Reader::num(clean(v.y)) + ", " +
+                 Reader::num(clean(v.z)) + "]",
+         unit, "", doc);
+  }
+  void text(const std::string& k, std::string& v, std::vector<std::string> allowed,
+            const char* doc) {
+    std::string a;
+    for (const auto& s : allowed) a += (a.empty() ? "" : "|") + s;
+    line(k, "\"" + v + "\"", "", a, doc);
+  }
+  void boolean(const std::string& k, bool& v, const char* doc) {
+    line(k, v ? "true" : "false", "", "true|false", doc);
+  }
+  void boxes(const std::string& k, std::vector<Box>& v, const char* unit, const char* doc) {
+    line(k, std::to_string(v.size()) + " block(s)", unit, "", doc);
+  }
+
+ private:
+  void line(const std::string& k, const std::string& v, const char* unit, const std::string& range,
+            const char* doc) {
+    out << "  " << std::left << std::setw(28) << k << std::setw(26) << v << std::setw(8) << unit
+        << std::setw(22) << range << doc << "\n";
+  }
+};
+
+}  // namespace
+
+std::size_t particle_count(const SceneDef& scene) {
+  std::size_t n = 0;
+  const double s = scene.particles.spacing;
+  for (const Box& b : scene.particles.blocks) {
+    std::size_t m = 1;
+    for (int a = 0; a < 3; ++a)
+      m *= static_cast<std::size_t>(
+          std::max(0.0, std::floor((double(b.max[a]) - double(b.min[a])) / s + 1e-4)));
+    n += m;
+  }
+  return n;
+}
+
+Case parse_case(const std::string& text, const std::string& source,
+                const std::vector<std::string>& overrides) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    const auto [line, col] = line_column(text, e.byte);
+    std::string why = e.what();
+    const std::size_t p = why.find("syntax error");
+    throw CaseError(source + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                    ": malformed JSON: " + (p == std::string::npos ? why : why.substr(p)));
+  }
+  if (!root.is_object())
+    throw CaseError(source + ": a case file must be a JSON object {...}, got " + type_name(root));
+  for (const std::string& o : overrides) apply_override(root, o, source);
+
+  Case c;
+  c.source = source;
+  Reader r(root, source);
+  describe(r, c);
+  check_unknown(root, "", r);
+  check_consistency(c, r);
+  resolve(c.scene);
+  return c;
+}
+
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw CaseError(file.string() + ": cannot open the case file (does it exist?)");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw CaseError(file.string() + ": cannot read the case file");
+  Case c = parse_case(ss.str(), file.string(), overrides);
+  c.source = file;
+  return c;
+}
+
+std::string resolved_json(const Case& c, const std::string& provenance_json) {
+  Case copy = c;
+  Writer w;
+  describe(w, copy);
+  if (!provenance_json.empty()) w.root["provenance"] = json::parse(provenance_json);
+  return w.root.dump(2) + "\n";
+}
+
+std::string describe_parameters(const Case& c) {
+  Case copy = c;
+  Describer d;
+  describe(d, copy);
+  return d.out.str();
+}
+
+}  // namespace sph::io

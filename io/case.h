@@ -1,0 +1,51 @@
+// Case files: JSON → a scene and its output settings, validated; and back to JSON, resolved.
+//
+// Every parameter is read with its default from solver/scene.h (or OutputDef below), has a unit
+// and a valid range here, and an unknown key, a wrong type or an out-of-range value is a
+// CaseError naming the key path, the value and what is allowed. `--set key.path=value`
+// overrides go through the same checks. Nothing here touches the file system beyond reading.
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "solver/scene.h"
+
+namespace sph::io {
+
+// Bad input: a malformed or invalid case file or override. app/ exits with status 2.
+class CaseError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct OutputDef {
+  std::string format = "vtp";  // "vtp" (vtkPolyData with vertex cells) or "vtu" (unstructured grid)
+  bool compress = true;        // zlib-compress the binary arrays
+};
+
+struct Case {
+  SceneDef scene;
+  OutputDef output;
+  std::filesystem::path source;  // the file it came from ("" for text)
+};
+
+// Reads, applies overrides ("key.path=value", value parsed as JSON, else taken as a string),
+// validates and resolves. Throws CaseError.
+Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides = {});
+Case parse_case(const std::string& text, const std::string& source_name,
+                const std::vector<std::string>& overrides = {});
+
+// The case with every default filled in, as JSON text that load_case reads back to the same case.
+// provenance (program version, date) goes into a "provenance" object the loader ignores.
+std::string resolved_json(const Case& c, const std::string& provenance_json = "");
+
+// One line per parameter: key, resolved value, unit, allowed range. For `sph info`.
+std::string describe_parameters(const Case& c);
+
+// Number of particles the scene starts with.
+std::size_t particle_count(const SceneDef& scene);
+
+}  // namespace sph::io

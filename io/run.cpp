@@ -1,0 +1,176 @@
+#include "io/run.h"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "io/vtk_io.h"
+#include "solver/errors.h"
+
+namespace sph::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Everything the run prints goes to the console (if any) and to OUT/log.txt.
+class Log {
+ public:
+  Log(const fs::path& file, std::ostream* console) : file_(file, std::ios::trunc), console_(console) {
+    if (!file_) throw IoError(file.string() + ": cannot write the log (folder not writable?)");
+  }
+  void line(const std::string& s) {
+    if (console_) {
+      if (progress_shown_) *console_ << "\r\033[K";
+      *console_ << s << "\n" << std::flush;
+      progress_shown_ = false;
+    }
+    file_ << s << "\n" << std::flush;
+  }
+  void progress(const std::string& s) {
+    if (!console_) return;
+    *console_ << "\r\033[K" << s << std::flush;
+    progress_shown_ = true;
+  }
+
+ private:
+  std::ofstream file_;
+  std::ostream* console_;
+  bool progress_shown_ = false;
+};
+
+std::string fixed(double x, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << x;
+  return s.str();
+}
+
+std::string clock_text(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "--:--";
+  const long s = std::lround(seconds);
+  std::ostringstream o;
+  o << std::setfill('0');
+  if (s >= 3600) o << s / 3600 << ":" << std::setw(2) << (s / 60) % 60 << ":" << std::setw(2) << s % 60;
+  else o << std::setw(2) << s / 60 << ":" << std::setw(2) << s % 60;
+  return o.str();
+}
+
+std::string frame_name(std::size_t k, const std::string& ext) {
+  std::ostringstream s;
+  s << std::setw(6) << std::setfill('0') << k << "." << ext;
+  return s.str();
+}
+
+std::string provenance(const std::string& version, const Case& c) {
+  const std::time_t now = std::time(nullptr);
+  char date[32];
+  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  nlohmann::json p = {{"program", "sph"}, {"version", version}, {"written", date},
+                      {"source", c.source.string()}};
+  return p.dump();
+}
+
+}  // namespace
+
+std::vector<double> frame_times(const TimeDef& time) {
+  std::vector<double> t;
+  const double n = std::floor(time.end / time.frame_interval + 1e-9);
+  for (long k = 0; k <= static_cast<long>(n); ++k) t.push_back(double(k) * time.frame_interval);
+  if (time.end > t.back() + 1e-9 * time.frame_interval) t.push_back(time.end);
+  return t;
+}
+
+RunReport run_case(const Case& c, const RunOptions& o) {
+  const auto t_start = Clock::now();
+  std::error_code ec;
+  fs::create_directories(o.out / "particles", ec);
+  if (ec) throw IoError(o.out.string() + ": cannot create the output folder: " + ec.message());
+
+  write_file_atomic(o.out / "case.json", resolved_json(c, provenance(o.version, c)));
+  Log log(o.out / "log.txt", o.console);
+  const bool vtu = c.output.format == "vtu";
+  const std::string ext = vtu ? "vtu" : "vtp";
+  const ParticleFormat fmt = vtu ? ParticleFormat::Vtu : ParticleFormat::Vtp;
+
+  Simulation sim(c.scene, o.threads);
+  RunReport rep;
+  rep.particles = sim.particles().size();
+  const std::vector<double> times = frame_times(c.scene.time);
+  const double dt = c.scene.time.dt;
+  log.line("sph " + o.version + ": case " + c.scene.name + " (" + c.source.string() + ") -> " +
+           o.out.string());
+  log.line(std::to_string(rep.particles) + " particles, h = " +
+           fixed(c.scene.particles.support_radius, 4) + " m, dt = " + fixed(dt, 6) + " s, " +
+           std::to_string(times.size()) + " frames to t = " + fixed(times.back(), 3) + " s, " +
+           std::to_string(o.threads) + " thread(s)");
+
+  PvdCollection pvd(o.out / "particles.pvd");
+  auto write_frame = [&](std::size_t k, double t) {
+    const auto t0 = Clock::now();
+    const std::string rel = "particles/" + frame_name(k, ext);
+    write_particles(sim.particles(), o.out / rel, fmt, c.output.compress);
+    pvd.add(t, rel);
+    pvd.write();
+    rep.output_seconds += since(t0);
+    ++rep.frames;
+  };
+
+  // Step 0's densities and pressures belong in frame 0.
+  sim.evaluate();
+  write_frame(0, 0.0);
+  const auto t_loop = Clock::now();
+  try {
+    for (std::size_t k = 1; k < times.size(); ++k) {
+      const double target = times[k];
+      while (sim.time() < target - 1e-9 * dt) {
+        const double remaining = target - sim.time();
+        sim.step(remaining <= dt * (1 + 1e-9) ? remaining : dt);
+      }
+      write_frame(k, target);
+      if (o.progress) {
+        const double wall = since(t_loop);
+        const double rate = double(sim.steps()) / std::max(wall, 1e-9);
+        const double left = wall / sim.time() * (times.back() - sim.time());
+        log.progress("frame " + std::to_string(k) + "/" + std::to_string(times.size() - 1) +
+                     "  t = " + fixed(sim.time(), 4) + " s  " + fixed(rate, 1) +
+                     " steps/s  left " + clock_text(left));
+      }
+    }
+  } catch (const UnstableError& e) {
+    log.line("unstable: " + std::string(e.what()));
+    log.line("kept " + std::to_string(rep.frames) + " frame(s) up to t = " +
+             fixed(rep.frames ? times[rep.frames - 1] : 0.0, 4) + " s in " +
+             (o.out / "particles.pvd").string());
+    throw;
+  }
+  rep.steps = sim.steps();
+  rep.simulated = sim.time();
+  rep.wall_seconds = since(t_start);
+  rep.phases = sim.phase_times();
+
+  const PhaseTimes& p = rep.phases;
+  const double total = p.total() + rep.output_seconds;
+  auto part = [&](const char* name, double s) {
+    return std::string(name) + " " + fixed(s, 2) + " s (" + fixed(100 * s / std::max(total, 1e-12), 0) + "%)";
+  };
+  log.line("done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
+           " frames in " + fixed(rep.wall_seconds, 2) + " s; " +
+           fixed(double(rep.steps) * double(rep.particles) / std::max(p.total(), 1e-12) / o.threads / 1e6, 2) +
+           " M particle-steps/s per thread");
+  log.line("time per phase: " + part("neighbours", p.neighbours) + ", " + part("density", p.density) +
+           ", " + part("forces", p.forces) + ", " + part("integration", p.integration) + ", " +
+           part("output", rep.output_seconds));
+  return rep;
+}
+
+}  // namespace sph::io

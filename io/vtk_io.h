@@ -1,0 +1,54 @@
+// Particle files and collections for ParaView, through VTK's XML writers and readers.
+//
+// Particles are written in id order (point k is the particle with id k, whatever order the
+// solver keeps them in), positions as float32 points with one vertex cell each so ParaView draws
+// them, every field of Particles::fields() as point data. Binary appended data, optionally
+// zlib-compressed. Every file is written under a temporary name in the same folder and renamed
+// into place, so a reader never sees half a file.
+#pragma once
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "solver/particles.h"
+
+namespace sph::io {
+
+// A file could not be written or read. app/ exits with status 4 (2 when it is bad user input).
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class ParticleFormat { Vtp, Vtu };
+
+// file must end in .vtp or .vtu, matching format. Throws IoError.
+void write_particles(const Particles& particles, const std::filesystem::path& file,
+                     ParticleFormat format, bool compress);
+
+// Reads a .vtp or .vtu: points, and the arrays velocity, density, pressure, id where present
+// (other float arrays become registered fields). Throws IoError when the file cannot be read.
+Particles read_particles(const std::filesystem::path& file);
+
+// Writes text to file through a temporary name and a rename. Throws IoError.
+void write_file_atomic(const std::filesystem::path& file, const std::string& text);
+
+// A ParaView .pvd collection: one DataSet per frame with its simulated time. write() rewrites the
+// whole file (atomically), so ParaView can open a run that is still going.
+class PvdCollection {
+ public:
+  explicit PvdCollection(std::filesystem::path file) : file_(std::move(file)) {}
+  // relative: path of the frame's file relative to the .pvd's folder.
+  void add(double time, const std::string& relative);
+  void write() const;
+  std::size_t size() const { return entries_.size(); }
+  const std::filesystem::path& file() const { return file_; }
+
+ private:
+  std::filesystem::path file_;
+  std::vector<std::pair<double, std::string>> entries_;
+};
+
+}  // namespace sph::io

@@ -1,0 +1,61 @@
+// Particle storage: a structure of arrays. Hot per-step data (positions, velocities, densities,
+// pressures, accelerations) sits in its own contiguous arrays; the id is cold data carried along.
+// Models may register extra named fields; exporters list every field through fields() without
+// knowing which model made it.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "solver/vec3.h"
+
+namespace sph {
+
+// A read-only view of one per-particle field, for writers. data points at size*components values.
+struct FieldView {
+  enum class Type { Float32, Int32 };
+  std::string name;
+  int components = 1;
+  Type type = Type::Float32;
+  const void* data = nullptr;
+};
+
+class Particles {
+ public:
+  // Units: position m, velocity m/s, acceleration m/s^2, density kg/m^3, pressure Pa.
+  std::vector<Vec3> position;
+  std::vector<Vec3> velocity;
+  std::vector<Vec3> acceleration;
+  std::vector<float> density;
+  std::vector<float> pressure;
+  std::vector<int32_t> id;  // stable identity: survives the reordering done for cache locality
+
+  std::size_t size() const { return position.size(); }
+  void add(Vec3 x, Vec3 v);
+
+  // Registers a float field of `components` values per particle (zero-filled), or returns the
+  // existing one of that name. Extra fields follow every reordering.
+  std::vector<float>& add_field(const std::string& name, int components);
+
+  // velocity, density, pressure, id, then registered fields, in that order. Position is not a
+  // field: it is the points themselves.
+  std::vector<FieldView> fields() const;
+
+  // Reorders every per-particle array so that new[i] = old[order[i]]. order is a permutation.
+  void permute(std::span<const uint32_t> order);
+
+ private:
+  struct Extra {
+    std::string name;
+    int components;
+    std::vector<float> data;
+  };
+  std::vector<Extra> extras_;
+  std::vector<Vec3> scratch3_;
+  std::vector<float> scratch1_;
+  std::vector<int32_t> scratch_id_;
+};
+
+}  // namespace sph
