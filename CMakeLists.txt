@@ -30,6 +30,9 @@ if(SPH_SANITIZE)
 endif()
 
 add_subdirectory(solver)
+if(EXISTS ${PROJECT_SOURCE_DIR}/surface/CMakeLists.txt)
+  add_subdirectory(surface)
+endif()
 add_subdirectory(io)
 add_subdirectory(app)
 

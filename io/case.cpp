@@ -67,8 +67,10 @@ void describe(V& v, Case& c) {
            "k in p = k (rho - rho0); the squared speed of sound");
   v.number("fluid.viscosity", s.fluid.viscosity, "Pa s", Range{0, 1e9},
            "dynamic viscosity mu of Mueller's viscosity force");
+  v.boolean("fluid.clamp_negative_pressure", s.fluid.clamp_negative_pressure,
+            "p = max(0, k (rho - rho0)); false: Mueller's law exactly");
   v.number("fluid.particle_mass", s.fluid.particle_mass, "kg", Range{0, 1e9},
-           "mass of one particle; 0 = rest_density * spacing^3");
+           "mass of one particle; 0 = the lattice at spacing has rho0");
   v.number("particles.spacing", s.particles.spacing, "m", open_lo(0, 1e5),
            "initial lattice spacing of the fluid blocks");
   v.number("particles.radius", s.particles.radius, "m", Range{0, 1e5},

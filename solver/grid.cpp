@@ -7,9 +7,11 @@
 
 namespace sph {
 
-UniformGrid::UniformGrid(float radius, std::size_t max_cells)
-    : radius_(radius), max_cells_(std::max<std::size_t>(max_cells, 1)) {
+UniformGrid::UniformGrid(float radius, int subdivisions, std::size_t max_cells)
+    : radius_(radius), reach_(subdivisions), max_cells_(std::max<std::size_t>(max_cells, 1)) {
   if (!(radius > 0.0f)) throw std::invalid_argument("UniformGrid: radius must be > 0");
+  if (subdivisions != 1 && subdivisions != 2)
+    throw std::invalid_argument("UniformGrid: subdivisions must be 1 or 2");
 }
 
 void UniformGrid::build(std::span<const Vec3> points) {
@@ -30,7 +32,7 @@ void UniformGrid::build(std::span<const Vec3> points) {
   }
   for (int a = 0; a < 3; ++a) lo_[a] = lo[a];
   // The cell is the radius unless that would need more than max_cells_ cells.
-  double cell = double(radius_) * (1.0 + 1e-5);
+  double cell = double(radius_) / reach_ * (1.0 + 1e-5);
   auto count = [&](double c) {
     double total = 1;
     for (int a = 0; a < 3; ++a) total *= std::floor((hi[a] - lo[a]) / c) + 1;

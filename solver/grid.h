@@ -1,11 +1,11 @@
-// Neighbour search on a uniform grid of cubic cells whose edge is at least the search radius, so
-// every neighbour of a point lies in its own cell or one of the 26 around it.
+// Neighbour search on a uniform grid of cubic cells whose edge is radius / subdivisions (or
+// more), so every neighbour of a point lies within `subdivisions` cells of its own.
 //
 // Like CompactNSearch it borrows the caller's positions rather than owning them. build() sorts
 // particle indices by cell with a counting sort (O(n + cells)) and offers that order, so the
 // caller can reorder its own arrays; after reorder the runs below are contiguous index ranges.
-// Cells are numbered x-fastest, so the three cells of a row are adjacent and a 27-cell query
-// is 9 contiguous runs.
+// Cells are numbered x-fastest, so the cells of a row are adjacent and a query is one
+// contiguous run per row: 9 runs for 27 cells, 25 for 125.
 #pragma once
 
 #include <cstdint>
@@ -18,9 +18,12 @@ namespace sph {
 
 class UniformGrid {
  public:
-  // radius: the search radius (m). max_cells bounds memory when particles spread far apart:
-  // cells then grow beyond the radius, which stays correct and only costs more candidates.
-  explicit UniformGrid(float radius, std::size_t max_cells = std::size_t(1) << 26);
+  // radius: the search radius (m). subdivisions: 1 for cells of edge radius (27 cells), 2 for
+  // cells of radius / 2 (125 smaller cells: a volume of 15.6 radius^3 searched instead of 27,
+  // so fewer candidates per neighbour). max_cells bounds memory when particles spread far
+  // apart: cells then grow, which stays correct and only costs more candidates.
+  explicit UniformGrid(float radius, int subdivisions = 2,
+                       std::size_t max_cells = std::size_t(1) << 26);
 
   // Bins the points (bounding box recomputed every call). Coordinates may be negative.
   void build(std::span<const Vec3> points);
@@ -30,22 +33,35 @@ class UniformGrid {
   std::span<const uint32_t> order() const { return sorted_; }
   void mark_reordered();
 
-  // Calls f(begin, end) for each run of sorted positions [begin, end) that may hold neighbours
-  // of p: at most 9 runs. Positions in the run are order()[k]; after mark_reordered(), k itself.
-  template <class F>
-  void for_each_run(Vec3 p, F&& f) const {
+  // Up to this many runs per query: one per row of cells (5 x 5 when cells are radius / 2).
+  static constexpr int kMaxRuns = 25;
+
+  // The runs of sorted positions [begin[k], end[k]) that may hold neighbours of p, one per row
+  // of cells along x. Positions in a run are order()[k]; after mark_reordered(), k itself.
+  // Returns the number of runs. Plain arrays rather than a callback, so the caller's loops over a
+  // run keep their accumulators in registers.
+  int runs(Vec3 p, uint32_t (&begin)[kMaxRuns], uint32_t (&end)[kMaxRuns]) const {
     int c[3];
     cell_coords(p, c);
-    const int x0 = c[0] > 0 ? c[0] - 1 : 0, x1 = c[0] + 1 < dims_[0] ? c[0] + 1 : c[0];
-    for (int z = c[2] - 1; z <= c[2] + 1; ++z) {
-      if (z < 0 || z >= dims_[2]) continue;
-      for (int y = c[1] - 1; y <= c[1] + 1; ++y) {
-        if (y < 0 || y >= dims_[1]) continue;
-        const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
-        const uint32_t b = start_[row + x0], e = start_[row + x1 + 1];
-        if (b < e) f(b, e);
-      }
+    int lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = c[a] - reach_ > 0 ? c[a] - reach_ : 0;
+      hi[a] = c[a] + reach_ < dims_[a] ? c[a] + reach_ : dims_[a] - 1;
     }
+    int n = 0;
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y) {
+        const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
+        const uint32_t b = start_[row + lo[0]], e = start_[row + hi[0] + 1];
+        if (b < e) begin[n] = b, end[n++] = e;
+      }
+    return n;
+  }
+  template <class F>
+  void for_each_run(Vec3 p, F&& f) const {
+    uint32_t b[kMaxRuns], e[kMaxRuns];
+    const int n = runs(p, b, e);
+    for (int k = 0; k < n; ++k) f(b[k], e[k]);
   }
 
   // Calls f(j, r2) for every point j (including one at p itself) with |p - x_j|^2 < radius^2.
@@ -79,6 +95,7 @@ class UniformGrid {
   }
 
   float radius_;
+  int reach_;  // cells searched on each side: the subdivisions
   std::size_t max_cells_;
   double cell_ = 0, inv_cell_ = 0;
   double lo_[3] = {0, 0, 0};

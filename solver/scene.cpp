@@ -2,12 +2,31 @@
 
 #include <cmath>
 
+#include "solver/kernels.h"
+
 namespace sph {
+
+double lattice_density_sum(double spacing, double support_radius) {
+  const KernelsMuller2003 w(static_cast<float>(support_radius));
+  const double c = w.poly6_constant(), h2 = support_radius * support_radius;
+  const long n = static_cast<long>(std::ceil(support_radius / spacing));
+  double sum = 0;
+  for (long i = -n; i <= n; ++i)
+    for (long j = -n; j <= n; ++j)
+      for (long k = -n; k <= n; ++k) {
+        const double r2 = double(i * i + j * j + k * k) * spacing * spacing;
+        if (r2 < h2) sum += c * (h2 - r2) * (h2 - r2) * (h2 - r2);
+      }
+  return sum;
+}
 
 void resolve(SceneDef& scene) {
   if (scene.fluid.particle_mass <= 0.0f) {
-    const float s = scene.particles.spacing;
-    scene.fluid.particle_mass = scene.fluid.rest_density * s * s * s;
+    // The mass that gives the bulk of the initial lattice exactly the rest density, so a fluid
+    // block starts at rest instead of with a pressure offset (rho0 s^3 is 1% heavy at h = 2 s).
+    scene.fluid.particle_mass = static_cast<float>(
+        scene.fluid.rest_density /
+        lattice_density_sum(scene.particles.spacing, scene.particles.support_radius));
   }
 }
 

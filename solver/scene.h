@@ -19,7 +19,13 @@ struct FluidDef {
   // Dynamic viscosity mu, Pa s, in Müller's viscosity force mu * Laplacian(v). Far above water's
   // 0.001 at practical resolutions: it also damps the noise of the explicit scheme. Seed: 0.5.
   float viscosity = 0.5f;
-  // Mass of one particle, kg. 0 = derived as rest_density * spacing^3 (resolve() fills it in).
+  // Clamp the pressure at 0 from below: p = max(0, k (rho - rho0)). Particles at a free surface or
+  // a wall lack neighbours, so their density is low; the unclamped law then pulls them inward
+  // with accelerations of about k (rho0 - rho) / (rho0 h), thousands of g at water's stiffness,
+  // which tears the fluid apart. Off reproduces Müller's law exactly (the seed scenes).
+  bool clamp_negative_pressure = true;
+  // Mass of one particle, kg. 0 = derived: the mass for which the bulk of the initial lattice has
+  // exactly rest_density (about rest_density * spacing^3; resolve() fills it in).
   float particle_mass = 0.0f;
 };
 
@@ -56,8 +62,11 @@ struct SceneDef {
   TimeDef time;
 };
 
-// Fills in derived values (particle mass from density and spacing). Idempotent.
+// Fills in derived values (particle mass from density, spacing and h). Idempotent.
 void resolve(SceneDef& scene);
+
+// sum_j W_poly6(x_j) over an infinite cubic lattice of the given spacing (1/m^3).
+double lattice_density_sum(double spacing, double support_radius);
 
 // Lattice points of the scene's fluid blocks, in block order, x fastest.
 std::vector<Vec3> initial_positions(const SceneDef& scene);

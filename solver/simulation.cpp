@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -49,84 +50,125 @@ void Simulation::find_neighbours() {
   // read 9 contiguous runs: worth more than the O(n) gather it costs (see bench/).
   particles_.permute(grid_.order());
   grid_.mark_reordered();
+  // Split copies of positions and velocities let the neighbour loops run 8 lanes wide.
+  const std::size_t n = particles_.size();
+  for (auto* a : {&px_, &py_, &pz_, &vx_, &vy_, &vz_}) a->resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 x = particles_.position[i], v = particles_.velocity[i];
+    px_[i] = x.x, py_[i] = x.y, pz_[i] = x.z;
+    vx_[i] = v.x, vy_[i] = v.y, vz_[i] = v.z;
+  }
 }
 
 void Simulation::compute_density() {
   Stopwatch sw(times_.density);
-  const long n = static_cast<long>(particles_.size());
-  const Vec3* x = particles_.position.data();
+  const std::size_t n = particles_.size();
+  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
   float* rho = particles_.density.data();
   float* p = particles_.pressure.data();
   const float m = scene_.fluid.particle_mass, h2 = kernels_.h2, c = kernels_.poly6_constant();
   const float k = scene_.fluid.stiffness, rho0 = scene_.fluid.rest_density;
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (long i = 0; i < n; ++i) {
-    const Vec3 xi = x[i];
-    float sum = 0.0f;
-    grid_.for_each_run(xi, [&](uint32_t b, uint32_t e) {
-#pragma omp simd reduction(+ : sum)
-      for (uint32_t j = b; j < e; ++j) {
-        const float dx = xi.x - x[j].x, dy = xi.y - x[j].y, dz = xi.z - x[j].z;
-        const float d = std::max(h2 - (dx * dx + dy * dy + dz * dz), 0.0f);
-        sum += d * d * d;
+  const float p_min =
+      scene_.fluid.clamp_negative_pressure ? 0.0f : -std::numeric_limits<float>::max();
+  // Work is cut into chunks of particles, each with its own neighbour buffer. What a particle
+  // computes does not depend on the chunk or the thread that runs it.
+  const std::size_t chunks = std::clamp<std::size_t>(n / 2048, 1, 16 * std::size_t(threads_));
+  chunk_start_.resize(chunks + 1);
+  for (std::size_t q = 0; q <= chunks; ++q) chunk_start_[q] = static_cast<uint32_t>(n * q / chunks);
+  nb_.resize(chunks);
+  nb_begin_.resize(n + 1);
+  nb_end_.resize(chunks);
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (chunks > 1)
+  for (std::size_t q = 0; q < chunks; ++q) {
+    std::vector<uint32_t>& list = nb_[q];
+    std::size_t used = 0;
+    for (uint32_t i = chunk_start_[q]; i < chunk_start_[q + 1]; ++i) {
+      const float xi = px[i], yi = py[i], zi = pz[i];
+      uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
+      const int runs = grid_.runs({xi, yi, zi}, rb, re);
+      // Room for every candidate, so the loop below stores without checks.
+      std::size_t candidates = 0;
+      for (int r = 0; r < runs; ++r) candidates += re[r] - rb[r];
+      if (list.size() < used + candidates) list.resize(2 * (used + candidates));
+      uint32_t* out = list.data() + used;
+      nb_begin_[i] = static_cast<uint32_t>(used);
+      float sum = 0.0f;
+      for (int r = 0; r < runs; ++r) {
+        for (uint32_t j = rb[r]; j < re[r]; ++j) {
+          const float dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
+          // Branch-free (most candidates are outside the support, so a branch would mispredict):
+          // the sign bit of h^2 - r^2 decides whether j is kept.
+          const float d = h2 - (dx * dx + dy * dy + dz * dz);
+          const int32_t neg = std::bit_cast<int32_t>(d) >> 31;  // all ones when d < 0
+          const float dp = std::bit_cast<float>(std::bit_cast<int32_t>(d) & ~neg);  // max(d, 0)
+          sum += dp * dp * dp;
+          const uint32_t inside = 1u + static_cast<uint32_t>(neg);
+          *out = j;
+          out += inside & static_cast<uint32_t>(j != i);  // self is in the density, not the list
+        }
       }
-    });
-    rho[i] = m * c * sum;
-    p[i] = k * (rho[i] - rho0);
+      used = static_cast<std::size_t>(out - list.data());
+      rho[i] = m * c * sum;
+      p[i] = std::max(k * (rho[i] - rho0), p_min);
+    }
+    nb_end_[q] = static_cast<uint32_t>(used);
   }
 }
 
 void Simulation::compute_accelerations() {
   Stopwatch sw(times_.forces);
-  const long n = static_cast<long>(particles_.size());
-  const Vec3* x = particles_.position.data();
-  const Vec3* v = particles_.velocity.data();
+  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float *vx = vx_.data(), *vy = vy_.data(), *vz = vz_.data();
   const float* rho = particles_.density.data();
   const float* p = particles_.pressure.data();
   const int32_t* id = particles_.id.data();
   Vec3* acc = particles_.acceleration.data();
-  const float m = scene_.fluid.particle_mass, h = kernels_.h, h2 = kernels_.h2;
+  const float m = scene_.fluid.particle_mass, h = kernels_.h;
   const float mu = scene_.fluid.viscosity;
   // grad W_spiky = -3 c (h - r)^2 r_hat and lap W_visc = 3 c (h - r), c = 15 / (pi h^6).
   const float c3 = 3.0f * kernels_.spiky_constant();
-  const float tiny2 = 1e-12f * h2;
+  const float tiny2 = 1e-12f * kernels_.h2;
   const Vec3 g = scene_.gravity;
   // Coincident particles have no separation direction: push them apart along a fixed axis,
   // signed by id so the pair force stays antisymmetric.
-  const Vec3 axis = Vec3{1.0f, 2.0f, 3.0f} / std::sqrt(14.0f);
-#pragma omp parallel for num_threads(threads_) schedule(static)
-  for (long i = 0; i < n; ++i) {
-    const Vec3 xi = x[i], vi = v[i];
-    const float pi_ = p[i], inv_rhoi = 1.0f / rho[i];
-    const int32_t idi = id[i];
-    float ax = 0, ay = 0, az = 0;
-    grid_.for_each_run(xi, [&](uint32_t b, uint32_t e) {
-      for (uint32_t j = b; j < e; ++j) {
-        float dx = xi.x - x[j].x, dy = xi.y - x[j].y, dz = xi.z - x[j].z;
+  const float ex = 1.0f / std::sqrt(14.0f), ey = 2.0f * ex, ez = 3.0f * ex;
+  const std::size_t chunks = nb_.size();
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (chunks > 1)
+  for (std::size_t q = 0; q < chunks; ++q) {
+    const uint32_t* list = nb_[q].data();
+    const uint32_t last = chunk_start_[q + 1];
+    for (uint32_t i = chunk_start_[q]; i < last; ++i) {
+      const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
+      const float pi_ = p[i], m_rhoi = m / rho[i];
+      const int32_t idi = id[i];
+      const uint32_t b = nb_begin_[i], e = i + 1 < last ? nb_begin_[i + 1] : nb_end_[q];
+      float ax = 0, ay = 0, az = 0;
+      for (uint32_t k = b; k < e; ++k) {
+        const uint32_t j = list[k];
+        float dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
         const float r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 >= h2) continue;
         float r, inv_r;
-        if (r2 > tiny2) {
+        if (r2 > tiny2) [[likely]] {
           r = std::sqrt(r2);
           inv_r = 1.0f / r;
         } else {
-          const float s = idi < id[j] ? -1.0f : (idi > id[j] ? 1.0f : 0.0f);  // self: 0
-          dx = axis.x * s, dy = axis.y * s, dz = axis.z * s;
+          const float s = idi < id[j] ? -1.0f : 1.0f;
+          dx = s * ex, dy = s * ey, dz = s * ez;
           r = 0.0f;
           inv_r = 1.0f;
         }
         const float hr = h - r;
-        const float mj_rhoij = m * inv_rhoi / rho[j];
-        // Pressure: -m (p_i + p_j) / (2 rho_i rho_j) * dW/dr * r_hat, with dW/dr = -c3 (h-r)^2.
-        const float fp = mj_rhoij * 0.5f * (pi_ + p[j]) * c3 * hr * hr * inv_r;
-        // Viscosity: mu m (v_j - v_i) / (rho_i rho_j) * c3 (h - r).
-        const float fv = mu * mj_rhoij * c3 * hr;
-        ax += fp * dx + fv * (v[j].x - vi.x);
-        ay += fp * dy + fv * (v[j].y - vi.y);
-        az += fp * dz + fv * (v[j].z - vi.z);
+        const float w = m_rhoi / rho[j] * c3 * hr;
+        // Pressure: -m (p_i + p_j) / (2 rho_i rho_j) dW/dr r_hat, dW/dr = -c3 (h - r)^2.
+        const float fp = w * 0.5f * (pi_ + p[j]) * hr * inv_r;
+        // Viscosity: mu m (v_j - v_i) / (rho_i rho_j) c3 (h - r).
+        const float fv = mu * w;
+        ax += fp * dx + fv * (vx[j] - vxi);
+        ay += fp * dy + fv * (vy[j] - vyi);
+        az += fp * dz + fv * (vz[j] - vzi);
       }
-    });
-    acc[i] = Vec3{ax, ay, az} + g;
+      acc[i] = Vec3{ax, ay, az} + g;
+    }
   }
 }
 
@@ -136,10 +178,18 @@ void Simulation::integrate(double dt_d) {
   Vec3* x = particles_.position.data();
   Vec3* v = particles_.velocity.data();
   const Vec3* acc = particles_.acceleration.data();
+  const float* rho = particles_.density.data();
+  const int32_t* id = particles_.id.data();
   const float dt = static_cast<float>(dt_d);
   const float r = scene_.particles.radius, damping = scene_.wall_damping;
   const Box wall{scene_.domain.min + Vec3{r, r, r}, scene_.domain.max - Vec3{r, r, r}};
-#pragma omp parallel for num_threads(threads_) schedule(static)
+  const Box& dom = scene_.domain;
+  // The step check rides along: the lowest id with each kind of fault, the same on any
+  // number of threads.
+  constexpr int32_t none = std::numeric_limits<int32_t>::max();
+  int32_t bad_value = none, outside = none;
+#pragma omp parallel for num_threads(threads_) schedule(static) \
+    reduction(min : bad_value, outside) if (n > 4096)
   for (long i = 0; i < n; ++i) {
     const Vec3 v_old = v[i];
     Vec3 vn = v_old + acc[i] * dt;
@@ -155,35 +205,23 @@ void Simulation::integrate(double dt_d) {
     }
     x[i] = xn;
     v[i] = vn;
+    if (!is_finite(xn) || !is_finite(vn) || !std::isfinite(rho[i]))
+      bad_value = std::min(bad_value, id[i]);
+    else if (!dom.contains(xn))
+      outside = std::min(outside, id[i]);
   }
   time_ += dt_d;
   ++steps_;
-  check(dt_d);
+  if (bad_value != none || outside != none) report_fault(dt_d, bad_value, outside);
 }
 
-void Simulation::check(double dt) const {
-  const long n = static_cast<long>(particles_.size());
+void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside) const {
   const Vec3* x = particles_.position.data();
   const Vec3* v = particles_.velocity.data();
-  const float* rho = particles_.density.data();
   const int32_t* id = particles_.id.data();
-  const Box& dom = scene_.domain;
-  // Find the lowest id with each kind of fault: the message is the same on any thread count.
-  int32_t bad_value = std::numeric_limits<int32_t>::max(), outside = bad_value;
-#pragma omp parallel for num_threads(threads_) schedule(static) \
-    reduction(min : bad_value, outside)
-  for (long i = 0; i < n; ++i) {
-    if (!is_finite(x[i]) || !is_finite(v[i]) || !std::isfinite(rho[i]))
-      bad_value = std::min(bad_value, id[i]);
-    else if (!dom.contains(x[i]))
-      outside = std::min(outside, id[i]);
-  }
-  if (bad_value == std::numeric_limits<int32_t>::max() &&
-      outside == std::numeric_limits<int32_t>::max())
-    return;
   const bool nonfinite = bad_value != std::numeric_limits<int32_t>::max();
   const int32_t who = nonfinite ? bad_value : outside;
-  long k = 0;
+  std::size_t k = 0;
   while (id[k] != who) ++k;
   std::ostringstream msg;
   msg << "step " << steps_ << " (t = " << time_ << " s, dt = " << dt << " s): particle " << who;

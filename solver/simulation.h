@@ -1,7 +1,7 @@
 // One fluid simulation by Müller, Charypar & Gross, "Particle-Based Fluid Simulation for
 // Interactive Applications", SCA 2003:
 //   density    rho_i = sum_j m W_poly6(x_i - x_j)                   (self included)
-//   pressure   p_i   = k (rho_i - rho0)
+//   pressure   p_i   = k (rho_i - rho0), optionally clamped at 0 (FluidDef::clamp_negative_pressure)
 //   a_i = g - sum_j m (p_i + p_j) / (2 rho_i rho_j) grad W_spiky(x_i - x_j)
 //           + mu sum_j m (v_j - v_i) / (rho_i rho_j) lap W_visc(|x_i - x_j|)
 //   v' = v + a dt,   x' = x + (v + v') dt / 2,
@@ -73,7 +73,7 @@ class Simulation {
   void compute_density();
   void compute_accelerations();
   void integrate(double dt);
-  void check(double dt) const;
+  [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside) const;
 
   SceneDef scene_;
   KernelsMuller2003 kernels_;
@@ -83,6 +83,12 @@ class Simulation {
   double time_ = 0;
   int64_t steps_ = 0;
   PhaseTimes times_;
+  std::vector<float> px_, py_, pz_, vx_, vy_, vz_;  // split copies, refreshed every step
+  // Neighbours found by the density pass, reused by the force pass: chunk q covers particles
+  // chunk_start_[q] .. chunk_start_[q+1]; particle i's list is nb_[q][nb_begin_[i] .. next),
+  // the last one's ends at nb_end_[q].
+  std::vector<uint32_t> chunk_start_, nb_begin_, nb_end_;
+  std::vector<std::vector<uint32_t>> nb_;
 };
 
 }  // namespace sph

@@ -1,0 +1,21 @@
+# One GoogleTest executable per module folder; every *.cpp in the folder belongs to it.
+include(GoogleTest)
+
+function(sph_test_folder folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(sph_${folder}_tests ${sources})
+  target_link_libraries(sph_${folder}_tests PRIVATE ${ARGN} GTest::gtest_main sph_warnings)
+  target_compile_definitions(sph_${folder}_tests PRIVATE
+    SPH_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SPH_BINARY="$<TARGET_FILE:sph>")
+  gtest_discover_tests(sph_${folder}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${folder})
+endfunction()
+
+sph_test_folder(solver sph::solver)
+sph_test_folder(io sph::io ${VTK_LIBRARIES})
+if(TARGET sph::surface)
+  sph_test_folder(surface sph::surface sph::io ${VTK_LIBRARIES})
+endif()
+sph_test_folder(e2e sph::io ${VTK_LIBRARIES})
