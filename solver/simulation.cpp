@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <iomanip>
 #include <sstream>
 
 #include "solver/errors.h"
@@ -187,9 +188,12 @@ void Simulation::integrate(double dt_d) {
   // The step check rides along: the lowest id with each kind of fault, the same on any
   // number of threads.
   constexpr int32_t none = std::numeric_limits<int32_t>::max();
-  int32_t bad_value = none, outside = none;
+  int32_t bad_value = none, outside = none, too_fast = none;
+  // A particle that moves farther than the kernel's support in one step has outrun every
+  // neighbour it could interact with: the explicit scheme has lost stability (CFL number > 1).
+  const float vmax2 = (kernels_.h / dt) * (kernels_.h / dt);
 #pragma omp parallel for num_threads(threads_) schedule(static) \
-    reduction(min : bad_value, outside) if (n > 4096)
+    reduction(min : bad_value, outside, too_fast) if (n > 4096)
   for (long i = 0; i < n; ++i) {
     const Vec3 v_old = v[i];
     Vec3 vn = v_old + acc[i] * dt;
@@ -209,18 +213,23 @@ void Simulation::integrate(double dt_d) {
       bad_value = std::min(bad_value, id[i]);
     else if (!dom.contains(xn))
       outside = std::min(outside, id[i]);
+    else if (length2(vn) > vmax2)
+      too_fast = std::min(too_fast, id[i]);
   }
   time_ += dt_d;
   ++steps_;
-  if (bad_value != none || outside != none) report_fault(dt_d, bad_value, outside);
+  if (bad_value != none || outside != none || too_fast != none)
+    report_fault(dt_d, bad_value, outside, too_fast);
 }
 
-void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside) const {
+void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside,
+                              int32_t too_fast) const {
   const Vec3* x = particles_.position.data();
   const Vec3* v = particles_.velocity.data();
   const int32_t* id = particles_.id.data();
-  const bool nonfinite = bad_value != std::numeric_limits<int32_t>::max();
-  const int32_t who = nonfinite ? bad_value : outside;
+  constexpr int32_t none = std::numeric_limits<int32_t>::max();
+  const bool nonfinite = bad_value != none;
+  const int32_t who = nonfinite ? bad_value : (outside != none ? outside : too_fast);
   std::size_t k = 0;
   while (id[k] != who) ++k;
   std::ostringstream msg;
@@ -228,11 +237,14 @@ void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside) con
   if (nonfinite)
     msg << " has a non-finite value (position " << x[k].x << ", " << x[k].y << ", " << x[k].z
         << "; velocity " << v[k].x << ", " << v[k].y << ", " << v[k].z << ")";
-  else
+  else if (outside != none)
     msg << " left the domain (position " << x[k].x << ", " << x[k].y << ", " << x[k].z << ")";
+  else
+    msg << " moved " << length(v[k]) * dt << " m in one step (speed " << length(v[k])
+        << " m/s), farther than the kernel support h = " << kernels_.h << " m";
   const StepLimits lim = limits();
   msg << ". The stable step for this state is about " << lim.min() << " s (" << lim.limiting()
-      << " limit); try a smaller time.dt or a stiffer/more viscous fluid";
+      << " limit); use --set time.dt=" << std::setprecision(2) << 0.9 * lim.min() << " or smaller";
   throw UnstableError(msg.str(), steps_, time_, who);
 }
 

@@ -47,7 +47,8 @@ class Simulation {
   Simulation(const SceneDef& scene, int threads);
 
   // Advances by dt seconds. Throws UnstableError naming the step, the cause and a particle when
-  // the new state has a non-finite value or a particle outside the domain.
+  // the new state has a non-finite value, a particle outside the domain, or a particle that
+  // moved farther than h in the step (the scheme has lost stability).
   void step(double dt);
 
   // Neighbours, densities, pressures and accelerations for the current positions, without moving
@@ -73,7 +74,8 @@ class Simulation {
   void compute_density();
   void compute_accelerations();
   void integrate(double dt);
-  [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside) const;
+  [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside,
+                                 int32_t too_fast) const;
 
   SceneDef scene_;
   KernelsMuller2003 kernels_;

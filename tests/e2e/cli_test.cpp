@@ -1,0 +1,215 @@
+// End-to-end tests of the sph command line: exit statuses, messages, what lands in OUT, and
+// what ParaView itself reads from a run.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSph = SPH_BINARY;
+const fs::path kSource = SPH_SOURCE_DIR;
+
+struct Result {
+  int status = -1;
+  std::string out;  // stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  Result r;
+  const std::string cmd = args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("sph_e2e_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+            "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path write_case(const std::string& name, const std::string& text) {
+    const fs::path f = dir_ / name;
+    std::ofstream(f) << text;
+    return f;
+  }
+  std::string seed() const { return (kSource / "cases/seed_box.json").string(); }
+  fs::path dir_;
+};
+
+// The bad-input contract: exit status 2, a message naming the key and what is allowed, and an
+// output folder that is left exactly as it was.
+void expect_rejected(const Result& r, const std::vector<std::string>& words, const fs::path& out) {
+  EXPECT_EQ(r.status, 2) << r.out;
+  for (const std::string& w : words) EXPECT_NE(r.out.find(w), std::string::npos) << "missing '" << w << "' in: " << r.out;
+  ASSERT_TRUE(fs::exists(out / "keep.txt"));
+  EXPECT_EQ(slurp(out / "keep.txt"), "precious");
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 1)
+      << "a rejected run wrote into OUT";
+}
+
+TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
+  const fs::path out = dir_ / "out";
+  fs::create_directories(out);
+  std::ofstream(out / "keep.txt") << "precious";
+  const std::string o = " -o " + out.string();
+
+  expect_rejected(run(kSph + " run " + seed() + o + " --set time.dtt=0.01"),
+                  {"time.dtt", "did you mean time.dt"}, out);
+  expect_rejected(run(kSph + " run " + seed() + o + " --set time.dt=-1"),
+                  {"time.dt = -1", "out of range", "0 < time.dt"}, out);
+  expect_rejected(run(kSph + " run " + seed() + o + " --set fluid.stiffness=soft"),
+                  {"fluid.stiffness", "must be a number", "\"soft\""}, out);
+  expect_rejected(run(kSph + " run " + seed() + o + " --set output.format=vtk"),
+                  {"output.format", "\"vtk\"", "vtp", "vtu"}, out);
+  const fs::path typo = write_case("typo.json", R"({"time": {"dt": 0.01, "ned": 1}})");
+  expect_rejected(run(kSph + " run " + typo.string() + o), {"time.ned", "time.end", "typo.json"}, out);
+  const fs::path broken = write_case("broken.json", "{\n  \"time\": {\"dt\": 0.01,,}\n}\n");
+  expect_rejected(run(kSph + " run " + broken.string() + o), {"broken.json:2:", "malformed JSON"}, out);
+  const fs::path vec = write_case("vec.json", R"({"gravity": [0, -9.81]})");
+  expect_rejected(run(kSph + " run " + vec.string() + o), {"gravity", "3 numbers"}, out);
+  expect_rejected(run(kSph + " run " + (dir_ / "missing.json").string() + o),
+                  {"missing.json", "cannot open"}, out);
+  expect_rejected(run(kSph + " run " + seed() + o + " --threads 0"), {"threads"}, out);
+}
+
+TEST_F(Cli, RejectedRunDoesNotCreateTheOutputFolder) {
+  const fs::path out = dir_ / "never";
+  const Result r = run(kSph + " run " + seed() + " -o " + out.string() + " --set walls.damping=2");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("walls.damping = 2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("0 <= walls.damping <= 1"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(Cli, UnstableRunStopsWithStatus3NamingStepAndCauseAndKeepsFrames) {
+  const fs::path out = dir_ / "out";
+  // Absurdly stiff with a huge step: the first step throws particles far beyond h.
+  const Result r = run(kSph + " run " + seed() + " -o " + out.string() +
+                       " --set fluid.stiffness=1e9 --set time.dt=0.02 --set time.frame_interval=0.02"
+                       " --set time.end=1");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("step "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("farther than the kernel support"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--set time.dt="), std::string::npos) << r.out;
+  // Frame 0 was written before the blow-up and is listed in a well-formed collection.
+  const std::string pvd = slurp(out / "particles.pvd");
+  EXPECT_NE(pvd.find("particles/000000.vtp"), std::string::npos);
+  EXPECT_NE(pvd.find("</VTKFile>"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "particles/000000.vtp"));
+  EXPECT_NE(slurp(out / "log.txt").find("unstable"), std::string::npos);
+}
+
+TEST_F(Cli, OneAndTwoThreadsWriteIdenticalBytes) {
+  const std::string args = " --quiet --set time.end=0.5 --set time.frame_interval=0.25";
+  const fs::path a = dir_ / "t1", b = dir_ / "t2";
+  ASSERT_EQ(run(kSph + " run " + seed() + " -o " + a.string() + " --threads 1" + args).status, 0);
+  ASSERT_EQ(run(kSph + " run " + seed() + " -o " + b.string() + " --threads 2" + args).status, 0);
+  int compared = 0;
+  for (const auto& e : fs::directory_iterator(a / "particles")) {
+    const fs::path other = b / "particles" / e.path().filename();
+    ASSERT_TRUE(fs::exists(other)) << other;
+    EXPECT_EQ(slurp(e.path()), slurp(other)) << e.path().filename() << " differs";
+    ++compared;
+  }
+  EXPECT_EQ(compared, 3);  // t = 0, 0.25, 0.5
+}
+
+TEST_F(Cli, RunWritesResolvedCaseLogAndSeries) {
+  const fs::path out = dir_ / "out";
+  const Result r = run(kSph + " run " + seed() + " -o " + out.string() +
+                       " --set time.end=0.3 --set time.frame_interval=0.1 --set output.format=vtu");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("time per phase: neighbours"), std::string::npos) << r.out;
+  for (const char* f : {"case.json", "log.txt", "particles.pvd", "particles/000000.vtu",
+                        "particles/000003.vtu"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_FALSE(fs::exists(out / "particles/000004.vtu"));
+  // The resolved case runs again and reproduces the same frames bit for bit.
+  const std::string resolved = slurp(out / "case.json");
+  EXPECT_NE(resolved.find("\"provenance\""), std::string::npos);
+  EXPECT_NE(resolved.find("\"particle_mass\""), std::string::npos);  // derived value filled in
+  const fs::path again = dir_ / "again";
+  ASSERT_EQ(run(kSph + " run " + (out / "case.json").string() + " -o " + again.string() + " --quiet").status, 0);
+  EXPECT_EQ(slurp(out / "particles/000003.vtu"), slurp(again / "particles/000003.vtu"));
+  // log.txt holds what the run printed, timings included.
+  EXPECT_NE(slurp(out / "log.txt").find("time per phase"), std::string::npos);
+}
+
+TEST_F(Cli, ProgressLineOnlyOnATerminal) {
+  const fs::path out = dir_ / "out";
+  const std::string cmd = kSph + " run " + seed() + " -o " + out.string() +
+                          " --set time.end=0.2 --set time.frame_interval=0.1";
+  const Result piped = run(cmd);
+  ASSERT_EQ(piped.status, 0) << piped.out;
+  EXPECT_EQ(piped.out.find("steps/s  left"), std::string::npos) << "progress printed into a pipe";
+  // script(1) gives the program a pseudo-terminal.
+  const Result tty = run("script -qec '" + cmd + "' /dev/null");
+  ASSERT_EQ(tty.status, 0) << tty.out;
+  EXPECT_NE(tty.out.find("steps/s  left"), std::string::npos) << tty.out;
+  EXPECT_NE(tty.out.find("frame 1/2"), std::string::npos) << tty.out;
+  const Result quiet = run("script -qec '" + cmd + " --quiet' /dev/null");
+  ASSERT_EQ(quiet.status, 0);
+  EXPECT_EQ(quiet.out.find("steps/s  left"), std::string::npos) << quiet.out;
+  EXPECT_EQ(slurp(out / "log.txt").find("steps/s  left"), std::string::npos)
+      << "the progress line must not be logged";
+}
+
+TEST_F(Cli, InfoReportsLimitsAndWarnsWhenDtExceedsOne) {
+  const Result ok = run(kSph + " info " + (kSource / "cases/dam_break.json").string() +
+                        " --set time.dt=0.00001");
+  ASSERT_EQ(ok.status, 0) << ok.out;
+  for (const char* w : {"particles: 8192", "bytes/particle", "CFL", "viscous", "force",
+                        "within every limit", "fluid.stiffness"})
+    EXPECT_NE(ok.out.find(w), std::string::npos) << w << " in " << ok.out;
+  const Result warn = run(kSph + " info " + (kSource / "cases/seed_box_dt005.json").string());
+  ASSERT_EQ(warn.status, 0) << warn.out;
+  EXPECT_NE(warn.out.find("warning: time.dt = 0.05 s exceeds"), std::string::npos) << warn.out;
+  EXPECT_EQ(run(kSph + " info " + seed() + " --set nope=1").status, 2);
+}
+
+// What ParaView itself reads: the project's own code plays no part in this check.
+TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
+  const fs::path tools = kSource.parent_path() / "shared" / "tools";
+  if (!fs::exists(tools / "pvpython")) GTEST_SKIP() << "no " << tools << " beside the repo";
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(run(kSph + " run " + seed() + " -o " + out.string() +
+                " --quiet --set time.end=0.2 --set time.frame_interval=0.05").status, 0);
+  const fs::path js = dir_ / "pv.json";
+  const Result pv = run("bash " + (tools / "pvpython").string() + " " + (tools / "pvinspect.py").string() +
+                        " " + out.string() + " --json " + js.string());
+  ASSERT_EQ(pv.status, 0) << pv.out;
+  const std::string rep = slurp(js);
+  EXPECT_NE(rep.find("\"timesteps\": 5"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("\"first_time\": 0.0"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("\"last_time\": 0.2"), std::string::npos) << rep;
+  EXPECT_NE(rep.find("\"points\": 2000"), std::string::npos) << rep;
+  for (const char* a : {"\"velocity\": 3", "\"density\": 1", "\"pressure\": 1", "\"id\": 1"})
+    EXPECT_NE(rep.find(a), std::string::npos) << a << " in " << rep;
+}
+
+}  // namespace
