@@ -65,6 +65,7 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
   std::cout << "case " << s.name << " (" << case_file << ")\n\nparameters (resolved):\n"
             << sph::io::describe_parameters(c);
   sph::Simulation sim(s, threads);
+  sim.step(std::min(s.time.dt, 1e-9));  // one tiny step: every buffer at its working size
   sim.evaluate();
   const std::size_t n = sim.particles().size();
   std::cout << "\nparticles: " << n << " (mass " << s.fluid.particle_mass << " kg each, "

@@ -90,7 +90,7 @@ void Simulation::compute_density() {
       // Room for every candidate, so the loop below stores without checks.
       std::size_t candidates = 0;
       for (int r = 0; r < runs; ++r) candidates += re[r] - rb[r];
-      if (list.size() < used + candidates) list.resize(2 * (used + candidates));
+      if (list.size() < used + candidates) list.resize((used + candidates) * 5 / 4);
       uint32_t* out = list.data() + used;
       nb_begin_[i] = static_cast<uint32_t>(used);
       float sum = 0.0f;
@@ -279,9 +279,16 @@ StepLimits Simulation::limits() const {
 }
 
 std::size_t Simulation::memory_bytes() const {
-  const std::size_t n = particles_.size();
-  return n * (3 * sizeof(Vec3) + 2 * sizeof(float) + sizeof(int32_t)) * 2  // arrays + scratch
-         + grid_.memory_bytes();
+  // What is allocated now, capacity included: call after a step for the steady-state figure.
+  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  const Particles& p = particles_;
+  std::size_t b = bytes(p.position) + bytes(p.velocity) + bytes(p.acceleration) +
+                  bytes(p.density) + bytes(p.pressure) + bytes(p.id);
+  b += p.size() * (sizeof(Vec3) + sizeof(float) + sizeof(int32_t));  // permute()'s scratch
+  for (const auto* a : {&px_, &py_, &pz_, &vx_, &vy_, &vz_}) b += bytes(*a);
+  b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_);
+  for (const auto& l : nb_) b += bytes(l);
+  return b + grid_.memory_bytes();
 }
 
 double Simulation::kinetic_energy() const {
