@@ -1,8 +1,12 @@
 // The sph command line: parses arguments and calls the libraries. Exit statuses:
 // 0 success, 2 bad input (case file, --set, arguments), 3 the run went unstable,
-// 4 a file could not be written or read mid-run.
+// 4 a file could not be written or read mid-run, 130 stopped by SIGINT or SIGTERM (every
+// frame written before is whole and listed).
 #include <omp.h>
 #include <unistd.h>
+
+#include <atomic>
+#include <csignal>
 
 #include <CLI/CLI.hpp>
 #include <cmath>
@@ -25,7 +29,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-enum Exit { kOk = 0, kBadInput = 2, kUnstable = 3, kIoError = 4 };
+enum Exit { kOk = 0, kBadInput = 2, kUnstable = 3, kIoError = 4, kInterrupted = 130 };
+
+// Set by SIGINT/SIGTERM; the run loop polls it between steps, so the frame being written is
+// finished and the .pvd stays complete. The only global: a signal handler needs one.
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
 
 // A folder we may write into: it exists and is writable, or can be created. Checked before
 // anything is written, so a bad -o changes nothing.
@@ -49,6 +58,12 @@ int cmd_run(const std::string& case_file, const std::string& out,
   o.progress = !quiet && isatty(STDOUT_FILENO);
   o.console = quiet ? nullptr : &std::cout;
   o.version = SPH_VERSION;
+  o.stop = &g_stop;
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
   sph::io::run_case(c, o);
   return kOk;
 }
@@ -152,6 +167,9 @@ int main(int argc, char** argv) {
   } catch (const sph::UnstableError& e) {
     std::cerr << "unstable: " << e.what() << "\n";
     return kUnstable;
+  } catch (const sph::io::Interrupted& e) {
+    std::cerr << "interrupted: " << e.what() << "\n";
+    return kInterrupted;
   } catch (const sph::io::IoError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kIoError;

@@ -133,6 +133,13 @@ RunReport run_case(const Case& c, const RunOptions& o) {
     for (std::size_t k = 1; k < times.size(); ++k) {
       const double target = times[k];
       while (sim.time() < target - 1e-9 * dt) {
+        if (o.stop && o.stop->load()) {
+          const std::string where = "stopped by a signal at t = " + fixed(sim.time(), 4) +
+                                    " s; kept " + std::to_string(rep.frames) + " frame(s) in " +
+                                    (o.out / "particles.pvd").string();
+          log.line(where);
+          throw Interrupted(where);
+        }
         const double remaining = target - sim.time();
         sim.step(remaining <= dt * (1 + 1e-9) ? remaining : dt);
       }

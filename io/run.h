@@ -10,7 +10,9 @@
 // rewritten after each frame, so a run that stops, for whatever reason, leaves a readable series.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
+#include <stdexcept>
 #include <functional>
 #include <iosfwd>
 #include <string>
@@ -26,6 +28,15 @@ struct RunOptions {
   bool progress = false;          // a live progress line (for terminals); never logged
   std::ostream* console = nullptr;  // where messages go besides OUT/log.txt; nullptr: nowhere
   std::string version = "";       // program version for case.json's provenance
+  // Polled between steps: when it becomes true the run stops after the frame it is on (or
+  // before the next step) with every written frame listed, and run_case throws Interrupted.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// The run was asked to stop (RunOptions::stop); the frames written so far are complete.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 struct RunReport {

@@ -124,6 +124,29 @@ TEST_F(Cli, UnstableRunStopsWithStatus3NamingStepAndCauseAndKeepsFrames) {
   EXPECT_NE(slurp(out / "log.txt").find("unstable"), std::string::npos);
 }
 
+TEST_F(Cli, SigtermStopsWithStatus130AndACompleteSeries) {
+  const fs::path out = dir_ / "out";
+  // A run far longer than the test: it is stopped by the signal, not by its end.
+  const std::string cmd = kSph + " run " + (kSource / "cases/dam_break.json").string() + " -o " +
+                          out.string() + " --quiet --threads 1 --set time.end=100";
+  const Result r = run("sh -c '" + cmd + " & pid=$!; sleep 2; kill -TERM $pid; wait $pid'");
+  EXPECT_EQ(r.status, 130) << r.out;
+  EXPECT_NE(r.out.find("stopped by a signal"), std::string::npos) << r.out;
+  const std::string pvd = slurp(out / "particles.pvd");
+  EXPECT_NE(pvd.find("</VTKFile>"), std::string::npos);
+  // Every listed frame exists, and no temporary file is left behind.
+  const std::regex entry("file=\"([^\"]+)\"");
+  int listed = 0;
+  for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), entry); it != std::sregex_iterator(); ++it) {
+    EXPECT_TRUE(fs::exists(out / (*it)[1].str())) << (*it)[1].str();
+    ++listed;
+  }
+  EXPECT_GE(listed, 1);
+  EXPECT_EQ(std::distance(fs::directory_iterator(out / "particles"), fs::directory_iterator()), listed);
+  for (const auto& e : fs::recursive_directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
 TEST_F(Cli, OneAndTwoThreadsWriteIdenticalBytes) {
   const std::string args = " --quiet --set time.end=0.5 --set time.frame_interval=0.25";
   const fs::path a = dir_ / "t1", b = dir_ / "t2";
