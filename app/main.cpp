@@ -5,11 +5,10 @@
 #include <omp.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <csignal>
-
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -34,7 +33,9 @@ enum Exit { kOk = 0, kBadInput = 2, kUnstable = 3, kIoError = 4, kInterrupted = 
 // Set by SIGINT/SIGTERM; the run loop polls it between steps, so the frame being written is
 // finished and the .pvd stays complete. The only global: a signal handler needs one.
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
+extern "C" void on_signal(int) {
+  g_stop.store(true);
+}
 
 // A folder we may write into: it exists and is writable, or can be created. Checked before
 // anything is written, so a bad -o changes nothing.
@@ -110,10 +111,13 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
             << sec(cfl_fall) << " at the free-fall speed sqrt(2 g H) = " << vfall
             << " m/s of the fluid's height\n"
             << "  viscous  0.03 h^2 rho0 / mu       " << sec(now.viscous) << "\n"
-            << "  force    0.177 sqrt(h / a_max)    " << sec(now.force) << " (a_max = "
-            << now.max_acceleration << " m/s^2 at t = 0)\n";
+            << "  force    0.177 sqrt(h / a_max)    " << sec(now.force)
+            << " (a_max = " << now.max_acceleration << " m/s^2 at t = 0)\n";
   const double dt = s.time.dt;
-  struct L { const char* name; double v; } lims[] = {
+  struct L {
+    const char* name;
+    double v;
+  } lims[] = {
       {"CFL (at the free-fall speed)", cfl_fall}, {"viscous", now.viscous}, {"force", now.force}};
   bool warned = false;
   for (const L& l : lims)
@@ -143,10 +147,13 @@ int main(int argc, char** argv) {
   run->add_option("case", case_file, "case file (JSON)")->required();
   run->add_option("-o,--out", out, "output folder (created if missing)")->capture_default_str();
   run->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
-  run->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024))->capture_default_str();
+  run->add_option("--threads", threads, "OpenMP threads")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
   run->add_flag("--quiet", quiet, "print nothing but errors (the log still gets everything)");
 
-  CLI::App* info = app.add_subcommand("info", "resolved parameters, particle count, memory, dt limits");
+  CLI::App* info =
+      app.add_subcommand("info", "resolved parameters, particle count, memory, dt limits");
   info->add_option("case", case_file, "case file (JSON)")->required();
   info->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
   info->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024));

@@ -29,10 +29,10 @@ sph::io::Case dam_break(int n) {
     std::snprintf(b, sizeof b, "%.9g", x);
     return std::string(b);
   };
-  return sph::io::load_case(std::string(SPH_SOURCE_DIR) + "/cases/dam_break.json",
-                            {"particles.spacing=" + num(s), "particles.support_radius=" + num(2 * s),
-                             "particles.radius=" + num(s / 2),
-                             "time.dt=" + num(0.00006 * 16.0 / n)});
+  return sph::io::load_case(
+      std::string(SPH_SOURCE_DIR) + "/cases/dam_break.json",
+      {"particles.spacing=" + num(s), "particles.support_radius=" + num(2 * s),
+       "particles.radius=" + num(s / 2), "time.dt=" + num(0.00006 * 16.0 / n)});
 }
 
 void BM_DamBreak(benchmark::State& state) {
@@ -69,7 +69,12 @@ void BM_SeedBox(benchmark::State& state) {
   for (auto _ : state) sim.step(c.scene.time.dt);
   state.counters["particles"] = double(sim.particles().size());
 }
-BENCHMARK(BM_SeedBox)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SeedBox)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstdlib>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <limits>
@@ -35,7 +35,9 @@ struct Range {
     return s.str();
   }
 };
-Range open_lo(double lo, double hi) { return {lo, hi, true, false}; }
+Range open_lo(double lo, double hi) {
+  return {lo, hi, true, false};
+}
 
 std::string show(const json& j) {
   std::string s = j.dump();
@@ -44,12 +46,18 @@ std::string show(const json& j) {
 
 const char* type_name(const json& j) {
   switch (j.type()) {
-    case json::value_t::null: return "null";
-    case json::value_t::boolean: return "a boolean";
-    case json::value_t::string: return "a string";
-    case json::value_t::array: return "an array";
-    case json::value_t::object: return "an object";
-    default: return "a number";
+    case json::value_t::null:
+      return "null";
+    case json::value_t::boolean:
+      return "a boolean";
+    case json::value_t::string:
+      return "a string";
+    case json::value_t::array:
+      return "an array";
+    case json::value_t::object:
+      return "an object";
+    default:
+      return "a number";
   }
 }
 
@@ -92,6 +100,17 @@ void describe(V& v, Case& c) {
 }
 
 // ---- reading -------------------------------------------------------------------------------
+
+// A float written as the shortest decimal that reads back to the same float (0.6, not
+// 0.60000002384185791), so a resolved case reads as the user wrote it and round-trips exactly.
+double clean(float x) {
+  char buf[32];
+  const auto res = std::to_chars(buf, buf + sizeof buf, x);
+  return std::strtod(std::string(buf, res.ptr).c_str(), nullptr);
+}
+double clean(double x) {
+  return x;
+}
 
 class Reader {
  public:
@@ -157,14 +176,14 @@ class Reader {
   }
 
   const std::set<std::string>& known() const { return known_; }
-  [[noreturn]] void fail(const std::string& what) const {
-    throw CaseError(source_ + ": " + what);
-  }
+  [[noreturn]] void fail(const std::string& what) const { throw CaseError(source_ + ": " + what); }
   static std::string num(double x) {
     std::ostringstream s;
     s << std::setprecision(10) << x;
     return s.str();
   }
+  // A stored float as the user wrote it: 0.6, not 0.6000000238.
+  static std::string num(float x) { return num(clean(x)); }
 
  private:
   const json* find(const std::string& key) {
@@ -209,7 +228,9 @@ class Reader {
 struct KeyCollector {
   std::vector<std::string> keys;
   template <class T>
-  void number(const std::string& k, T&, const char*, Range, const char*) { keys.push_back(k); }
+  void number(const std::string& k, T&, const char*, Range, const char*) {
+    keys.push_back(k);
+  }
   void vec3(const std::string& k, Vec3&, const char*, Range, const char*) { keys.push_back(k); }
   void text(const std::string& k, std::string&, std::vector<std::string>, const char*) {
     keys.push_back(k);
@@ -242,15 +263,21 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   return d[b.size()];
 }
 
+// The known key or section nearest to key (by edit distance), as " (did you mean X?)".
 std::string suggestion(const std::string& key) {
+  std::set<std::string> candidates;
+  for (const std::string& k : known_keys())
+    for (std::size_t dot = k.find('.');; dot = k.find('.', dot + 1)) {
+      candidates.insert(k.substr(0, dot));  // "time", then "time.dt"
+      if (dot == std::string::npos) break;
+    }
   std::string best;
   std::size_t best_d = std::numeric_limits<std::size_t>::max();
-  for (const std::string& k : known_keys()) {
+  for (const std::string& k : candidates) {
     const std::size_t d = edit_distance(key, k);
     if (d < best_d) best_d = d, best = k;
   }
-  return best_d <= std::max<std::size_t>(3, key.size() / 3) ? " (did you mean " + best + "?)"
-                                                            : "";
+  return best_d <= std::max<std::size_t>(2, key.size() / 3) ? " (did you mean " + best + "?)" : "";
 }
 
 bool is_prefix_of_known(const std::string& path) {
@@ -285,8 +312,10 @@ void check_unknown(const json& j, const std::string& prefix, const Reader& r) {
 std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t byte) {
   std::size_t line = 1, col = 1;
   for (std::size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
-    if (text[i] == '\n') ++line, col = 1;
-    else ++col;
+    if (text[i] == '\n')
+      ++line, col = 1;
+    else
+      ++col;
   }
   return {line, col};
 }
@@ -359,20 +388,13 @@ void check_consistency(const Case& c, const Reader& r) {
 
 // ---- writing -------------------------------------------------------------------------------
 
-// A float written as the shortest decimal that reads back to the same float (0.6, not
-// 0.60000002384185791), so a resolved case reads as the user wrote it and round-trips exactly.
-double clean(float x) {
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof buf, x);
-  return std::strtod(std::string(buf, res.ptr).c_str(), nullptr);
-}
-double clean(double x) { return x; }
-
 class Writer {
  public:
   json root = json::object();
   template <class T>
-  void number(const std::string& k, T& v, const char*, Range, const char*) { at(k) = clean(v); }
+  void number(const std::string& k, T& v, const char*, Range, const char*) {
+    at(k) = clean(v);
+  }
   void vec3(const std::string& k, Vec3& v, const char*, Range, const char*) {
     at(k) = json::array({clean(v.x), clean(v.y), clean(v.z)});
   }
@@ -409,8 +431,9 @@ class Describer {
     line(k, Reader::num(clean(v)), unit, r.text("x"), doc);
   }
   void vec3(const std::string& k, Vec3& v, const char* unit, Range, const char* doc) {
-    line(k, "[" + Reader::num(clean(v.x)) + ", " + Reader::num(clean(v.y)) + ", " +
-                 Reader::num(clean(v.z)) + "]",
+    line(k,
+         "[" + Reader::num(clean(v.x)) + ", " + Reader::num(clean(v.y)) + ", " +
+             Reader::num(clean(v.z)) + "]",
          unit, "", doc);
   }
   void text(const std::string& k, std::string& v, std::vector<std::string> allowed,

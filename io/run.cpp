@@ -26,7 +26,8 @@ double since(Clock::time_point t0) {
 // Everything the run prints goes to the console (if any) and to OUT/log.txt.
 class Log {
  public:
-  Log(const fs::path& file, std::ostream* console) : file_(file, std::ios::trunc), console_(console) {
+  Log(const fs::path& file, std::ostream* console)
+      : file_(file, std::ios::trunc), console_(console) {
     if (!file_) throw IoError(file.string() + ": cannot write the log (folder not writable?)");
   }
   void line(const std::string& s) {
@@ -60,8 +61,10 @@ std::string clock_text(double seconds) {
   const long s = std::lround(seconds);
   std::ostringstream o;
   o << std::setfill('0');
-  if (s >= 3600) o << s / 3600 << ":" << std::setw(2) << (s / 60) % 60 << ":" << std::setw(2) << s % 60;
-  else o << std::setw(2) << s / 60 << ":" << std::setw(2) << s % 60;
+  if (s >= 3600)
+    o << s / 3600 << ":" << std::setw(2) << (s / 60) % 60 << ":" << std::setw(2) << s % 60;
+  else
+    o << std::setw(2) << s / 60 << ":" << std::setw(2) << s % 60;
   return o.str();
 }
 
@@ -75,8 +78,8 @@ std::string provenance(const std::string& version, const Case& c) {
   const std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  nlohmann::json p = {{"program", "sph"}, {"version", version}, {"written", date},
-                      {"source", c.source.string()}};
+  nlohmann::json p = {
+      {"program", "sph"}, {"version", version}, {"written", date}, {"source", c.source.string()}};
   return p.dump();
 }
 
@@ -149,15 +152,15 @@ RunReport run_case(const Case& c, const RunOptions& o) {
         const double rate = double(sim.steps()) / std::max(wall, 1e-9);
         const double left = wall / sim.time() * (times.back() - sim.time());
         log.progress("frame " + std::to_string(k) + "/" + std::to_string(times.size() - 1) +
-                     "  t = " + fixed(sim.time(), 4) + " s  " + fixed(rate, 1) +
-                     " steps/s  left " + clock_text(left));
+                     "  t = " + fixed(sim.time(), 4) + " s  " + fixed(rate, 1) + " steps/s  left " +
+                     clock_text(left));
       }
     }
   } catch (const UnstableError& e) {
     log.line("unstable: " + std::string(e.what()));
-    log.line("kept " + std::to_string(rep.frames) + " frame(s) up to t = " +
-             fixed(rep.frames ? times[rep.frames - 1] : 0.0, 4) + " s in " +
-             (o.out / "particles.pvd").string());
+    log.line("kept " + std::to_string(rep.frames) +
+             " frame(s) up to t = " + fixed(rep.frames ? times[rep.frames - 1] : 0.0, 4) +
+             " s in " + (o.out / "particles.pvd").string());
     throw;
   }
   rep.steps = sim.steps();
@@ -168,15 +171,18 @@ RunReport run_case(const Case& c, const RunOptions& o) {
   const PhaseTimes& p = rep.phases;
   const double total = p.total() + rep.output_seconds;
   auto part = [&](const char* name, double s) {
-    return std::string(name) + " " + fixed(s, 2) + " s (" + fixed(100 * s / std::max(total, 1e-12), 0) + "%)";
+    return std::string(name) + " " + fixed(s, 2) + " s (" +
+           fixed(100 * s / std::max(total, 1e-12), 0) + "%)";
   };
   log.line("done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
            " frames in " + fixed(rep.wall_seconds, 2) + " s; " +
-           fixed(double(rep.steps) * double(rep.particles) / std::max(p.total(), 1e-12) / o.threads / 1e6, 2) +
+           fixed(double(rep.steps) * double(rep.particles) / std::max(p.total(), 1e-12) /
+                     o.threads / 1e6,
+                 2) +
            " M particle-steps/s per thread");
-  log.line("time per phase: " + part("neighbours", p.neighbours) + ", " + part("density", p.density) +
-           ", " + part("forces", p.forces) + ", " + part("integration", p.integration) + ", " +
-           part("output", rep.output_seconds));
+  log.line("time per phase: " + part("neighbours", p.neighbours) + ", " +
+           part("density", p.density) + ", " + part("forces", p.forces) + ", " +
+           part("integration", p.integration) + ", " + part("output", rep.output_seconds));
   return rep;
 }
 

@@ -12,9 +12,9 @@
 
 #include <atomic>
 #include <filesystem>
-#include <stdexcept>
 #include <functional>
 #include <iosfwd>
+#include <stdexcept>
 #include <string>
 
 #include "io/case.h"
@@ -23,11 +23,11 @@
 namespace sph::io {
 
 struct RunOptions {
-  std::filesystem::path out;      // output folder; created if missing
-  int threads = 1;                // OpenMP threads
-  bool progress = false;          // a live progress line (for terminals); never logged
+  std::filesystem::path out;        // output folder; created if missing
+  int threads = 1;                  // OpenMP threads
+  bool progress = false;            // a live progress line (for terminals); never logged
   std::ostream* console = nullptr;  // where messages go besides OUT/log.txt; nullptr: nowhere
-  std::string version = "";       // program version for case.json's provenance
+  std::string version = "";         // program version for case.json's provenance
   // Polled between steps: when it becomes true the run stops after the frame it is on (or
   // before the next step) with every written frame listed, and run_case throws Interrupted.
   const std::atomic<bool>* stop = nullptr;
@@ -43,7 +43,7 @@ struct RunReport {
   int64_t steps = 0;
   std::size_t frames = 0;
   std::size_t particles = 0;
-  double simulated = 0;       // s
+  double simulated = 0;  // s
   double wall_seconds = 0;
   double output_seconds = 0;  // writing frames
   PhaseTimes phases;

@@ -3,8 +3,10 @@
 #include <unistd.h>
 #include <vtkCellArray.h>
 #include <vtkCellType.h>
+#include <vtkCommand.h>
 #include <vtkDataArray.h>
 #include <vtkErrorCode.h>
+#include <vtkExecutive.h>
 #include <vtkFloatArray.h>
 #include <vtkIdTypeArray.h>
 #include <vtkIntArray.h>
@@ -20,6 +22,7 @@
 #include <vtkXMLUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
+#include <cctype>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
@@ -139,8 +142,10 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
     w->EncodeAppendedDataOff();  // raw binary, not base64
     w->SetIdTypeToInt32();
     w->SetHeaderTypeToUInt64();  // blocks over 4 GiB stay readable
-    if (compress) w->SetCompressorTypeToZLib();
-    else w->SetCompressorTypeToNone();
+    if (compress)
+      w->SetCompressorTypeToZLib();
+    else
+      w->SetCompressorTypeToNone();
     return w->Write() == 1 && w->GetErrorCode() == vtkErrorCode::NoError;
   };
   bool ok;
@@ -154,40 +159,77 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
   if (!ok) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw IoError(file.string() + ": VTK could not write the particle file (disk full or "
-                                  "folder not writable?)");
+    throw IoError(file.string() +
+                  ": VTK could not write the particle file (disk full or "
+                  "folder not writable?)");
   }
   commit(tmp, file);
 }
 
+namespace {
+// VTK's XML readers report a truncated or garbled file through their error events, not always
+// through GetErrorCode(): listen for them (this also keeps VTK from printing to stderr).
+class ErrorFlag : public vtkCommand {
+ public:
+  static ErrorFlag* New() { return new ErrorFlag; }
+  void Execute(vtkObject*, unsigned long, void* data) override {
+    if (!failed && data) message = static_cast<const char*>(data);
+    failed = true;
+  }
+  bool failed = false;
+  std::string message;
+};
+
+// A VTK XML file ends with its closing tag; one cut short anywhere (even inside the XML header,
+// where VTK's readers quietly return an empty data set) does not.
+bool ends_with_closing_tag(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary | std::ios::ate);
+  const std::streamoff size = in.tellg();
+  const std::streamoff tail = std::min<std::streamoff>(size, 64);
+  std::string end(static_cast<std::size_t>(tail), '\0');
+  in.seekg(size - tail);
+  in.read(end.data(), tail);
+  while (!end.empty() && std::isspace(static_cast<unsigned char>(end.back()))) end.pop_back();
+  return end.size() >= 10 && end.compare(end.size() - 10, 10, "</VTKFile>") == 0;
+}
+
+template <class Reader>
+vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
+  vtkNew<Reader> r;
+  if (!r->CanReadFile(file.c_str()))
+    throw IoError(file.string() + ": not a VTK XML " + kind + " file");
+  if (!ends_with_closing_tag(file))
+    throw IoError(file.string() + ": the " + kind + " file is truncated (no closing </VTKFile>)");
+  vtkNew<ErrorFlag> errors;
+  r->AddObserver(vtkCommand::ErrorEvent, errors);
+  r->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, errors);
+  r->SetFileName(file.c_str());
+  r->Update();
+  vtkPointSet* out = r->GetOutput();
+  const bool short_read = out && out->GetNumberOfPoints() != r->GetNumberOfPoints();
+  if (errors->failed || r->GetErrorCode() != vtkErrorCode::NoError || !out || short_read) {
+    std::string why = errors->message;
+    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    const std::size_t nl = why.rfind('\n');
+    if (nl != std::string::npos) why = why.substr(nl + 1);
+    throw IoError(file.string() + ": VTK could not read the " + kind + " file (truncated or " +
+                  "corrupt?)" + (why.empty() ? "" : ": " + why));
+  }
+  return out;
+}
+}  // namespace
+
 Particles read_particles(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec))
-    throw IoError(file.string() + ": no such particle file");
+  if (!fs::is_regular_file(file, ec)) throw IoError(file.string() + ": no such particle file");
   vtkSmartPointer<vtkPointSet> data;
   const std::string ext = file.extension().string();
-  if (ext == ".vtp") {
-    vtkNew<vtkXMLPolyDataReader> r;
-    if (!r->CanReadFile(file.c_str()))
-      throw IoError(file.string() + ": not a VTK XML PolyData file");
-    r->SetFileName(file.c_str());
-    r->Update();
-    if (r->GetErrorCode() != vtkErrorCode::NoError)
-      throw IoError(file.string() + ": VTK could not read it (truncated?)");
-    data = r->GetOutput();
-  } else if (ext == ".vtu") {
-    vtkNew<vtkXMLUnstructuredGridReader> r;
-    if (!r->CanReadFile(file.c_str()))
-      throw IoError(file.string() + ": not a VTK XML UnstructuredGrid file");
-    r->SetFileName(file.c_str());
-    r->Update();
-    if (r->GetErrorCode() != vtkErrorCode::NoError)
-      throw IoError(file.string() + ": VTK could not read it (truncated?)");
-    data = r->GetOutput();
-  } else {
-    throw IoError(file.string() + ": unknown particle file type '" + ext +
-                  "': allowed .vtp, .vtu");
-  }
+  if (ext == ".vtp")
+    data = read_xml<vtkXMLPolyDataReader>(file, "PolyData");
+  else if (ext == ".vtu")
+    data = read_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
+  else
+    throw IoError(file.string() + ": unknown particle file type '" + ext + "': allowed .vtp, .vtu");
   Particles p;
   const vtkIdType n = data->GetNumberOfPoints();
   for (vtkIdType i = 0; i < n; ++i) {
@@ -248,7 +290,8 @@ void PvdCollection::write() const {
     // Shortest text that reads back to the same double: 0.15, not 0.15000000000000002.
     char buf[64];
     const auto end = std::to_chars(buf, buf + sizeof buf, t).ptr;
-    s << "    <DataSet timestep=\"" << std::string(buf, end) << "\" group=\"\" part=\"0\" file=\"" << f << "\"/>\n";
+    s << "    <DataSet timestep=\"" << std::string(buf, end) << "\" group=\"\" part=\"0\" file=\""
+      << f << "\"/>\n";
   }
   s << "  </Collection>\n</VTKFile>\n";
   write_file_atomic(file_, s.str());

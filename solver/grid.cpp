@@ -50,7 +50,8 @@ void UniformGrid::build(std::span<const Vec3> points) {
   for (std::size_t i = 0; i < n; ++i) {
     int c[3];
     cell_coords(points[i], c);
-    const uint32_t k = static_cast<uint32_t>((std::size_t(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0]);
+    const uint32_t k =
+        static_cast<uint32_t>((std::size_t(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0]);
     cell_of_[i] = k;
     ++start_[k + 1];
   }
@@ -60,7 +61,9 @@ void UniformGrid::build(std::span<const Vec3> points) {
   for (std::size_t i = 0; i < n; ++i) sorted_[fill[cell_of_[i]]++] = static_cast<uint32_t>(i);
 }
 
-void UniformGrid::mark_reordered() { std::iota(sorted_.begin(), sorted_.end(), 0u); }
+void UniformGrid::mark_reordered() {
+  std::iota(sorted_.begin(), sorted_.end(), 0u);
+}
 
 std::size_t UniformGrid::memory_bytes() const {
   return (start_.capacity() + sorted_.capacity() + cell_of_.capacity()) * sizeof(uint32_t);

@@ -106,7 +106,6 @@ class UniformGrid {
 };
 
 // O(n^2) reference search: every j != i with |x_i - x_j| < radius, ascending. The test oracle.
-std::vector<uint32_t> brute_force_neighbors(std::span<const Vec3> points, uint32_t i,
-                                            float radius);
+std::vector<uint32_t> brute_force_neighbors(std::span<const Vec3> points, uint32_t i, float radius);
 
 }  // namespace sph

@@ -44,9 +44,9 @@ struct ParticlesDef {
 };
 
 struct TimeDef {
-  double dt = 0.0005;           // fixed time step, s
-  double end = 1.0;             // simulated end time, s
-  double frame_interval = 0.02; // simulated time between written frames, s (50 frames/s)
+  double dt = 0.0005;            // fixed time step, s
+  double end = 1.0;              // simulated end time, s
+  double frame_interval = 0.02;  // simulated time between written frames, s (50 frames/s)
 };
 
 struct SceneDef {

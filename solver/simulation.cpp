@@ -6,8 +6,8 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "solver/errors.h"
@@ -28,7 +28,9 @@ class Stopwatch {
 };
 }  // namespace
 
-double StepLimits::min() const { return std::min({cfl, viscous, force}); }
+double StepLimits::min() const {
+  return std::min({cfl, viscous, force});
+}
 
 const char* StepLimits::limiting() const {
   const double m = min();
@@ -41,7 +43,8 @@ Simulation::Simulation(const SceneDef& scene, int threads)
       grid_(scene.particles.support_radius),
       threads_(std::max(1, threads)) {
   resolve(scene_);
-  for (const Vec3& x : initial_positions(scene_)) particles_.add(x, scene_.particles.initial_velocity);
+  for (const Vec3& x : initial_positions(scene_))
+    particles_.add(x, scene_.particles.initial_velocity);
 }
 
 void Simulation::find_neighbours() {
@@ -193,7 +196,8 @@ void Simulation::integrate(double dt_d) {
   // neighbour it could interact with: the explicit scheme has lost stability (CFL number > 1).
   const float vmax2 = (kernels_.h / dt) * (kernels_.h / dt);
 #pragma omp parallel for num_threads(threads_) schedule(static) \
-    reduction(min : bad_value, outside, too_fast) if (n > 4096)
+    reduction(min                                               \
+              : bad_value, outside, too_fast) if (n > 4096)
   for (long i = 0; i < n; ++i) {
     const Vec3 v_old = v[i];
     Vec3 vn = v_old + acc[i] * dt;
@@ -242,9 +246,13 @@ void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside,
   else
     msg << " moved " << length(v[k]) * dt << " m in one step (speed " << length(v[k])
         << " m/s), farther than the kernel support h = " << kernels_.h << " m";
-  const StepLimits lim = limits();
-  msg << ". The stable step for this state is about " << lim.min() << " s (" << lim.limiting()
-      << " limit); use --set time.dt=" << std::setprecision(2) << 0.9 * lim.min() << " or smaller";
+  // The velocities are already blown up; the limits worth quoting are those of the state the
+  // step started from: the sound-speed CFL and the force limit of its accelerations.
+  StepLimits lim = limits();
+  lim.cfl = 0.2 * kernels_.h / lim.sound_speed;
+  msg << ". The stable step at the start of this step was about " << lim.min() << " s ("
+      << lim.limiting() << " limit); use --set time.dt=" << std::setprecision(2) << 0.9 * lim.min()
+      << " or smaller";
   throw UnstableError(msg.str(), steps_, time_, who);
 }
 
@@ -282,8 +290,8 @@ std::size_t Simulation::memory_bytes() const {
   // What is allocated now, capacity included: call after a step for the steady-state figure.
   auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
   const Particles& p = particles_;
-  std::size_t b = bytes(p.position) + bytes(p.velocity) + bytes(p.acceleration) +
-                  bytes(p.density) + bytes(p.pressure) + bytes(p.id);
+  std::size_t b = bytes(p.position) + bytes(p.velocity) + bytes(p.acceleration) + bytes(p.density) +
+                  bytes(p.pressure) + bytes(p.id);
   b += p.size() * (sizeof(Vec3) + sizeof(float) + sizeof(int32_t));  // permute()'s scratch
   for (const auto* a : {&px_, &py_, &pz_, &vx_, &vy_, &vz_}) b += bytes(*a);
   b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_);

@@ -1,8 +1,9 @@
 // One fluid simulation by Müller, Charypar & Gross, "Particle-Based Fluid Simulation for
 // Interactive Applications", SCA 2003:
 //   density    rho_i = sum_j m W_poly6(x_i - x_j)                   (self included)
-//   pressure   p_i   = k (rho_i - rho0), optionally clamped at 0 (FluidDef::clamp_negative_pressure)
-//   a_i = g - sum_j m (p_i + p_j) / (2 rho_i rho_j) grad W_spiky(x_i - x_j)
+//   pressure   p_i   = k (rho_i - rho0), optionally clamped at 0
+//   (FluidDef::clamp_negative_pressure) a_i = g - sum_j m (p_i + p_j) / (2 rho_i rho_j) grad
+//   W_spiky(x_i - x_j)
 //           + mu sum_j m (v_j - v_i) / (rho_i rho_j) lap W_visc(|x_i - x_j|)
 //   v' = v + a dt,   x' = x + (v + v') dt / 2,
 //   then walls: a particle past a wall is put back on it (its radius inside) and its normal

@@ -45,9 +45,10 @@ std::string slurp(const fs::path& f) {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("sph_e2e_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-            "_" + std::to_string(::getpid()));
+    dir_ =
+        fs::temp_directory_path() /
+        ("sph_e2e_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+         "_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -65,7 +66,8 @@ class Cli : public ::testing::Test {
 // output folder that is left exactly as it was.
 void expect_rejected(const Result& r, const std::vector<std::string>& words, const fs::path& out) {
   EXPECT_EQ(r.status, 2) << r.out;
-  for (const std::string& w : words) EXPECT_NE(r.out.find(w), std::string::npos) << "missing '" << w << "' in: " << r.out;
+  for (const std::string& w : words)
+    EXPECT_NE(r.out.find(w), std::string::npos) << "missing '" << w << "' in: " << r.out;
   ASSERT_TRUE(fs::exists(out / "keep.txt"));
   EXPECT_EQ(slurp(out / "keep.txt"), "precious");
   EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 1)
@@ -87,9 +89,11 @@ TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
   expect_rejected(run(kSph + " run " + seed() + o + " --set output.format=vtk"),
                   {"output.format", "\"vtk\"", "vtp", "vtu"}, out);
   const fs::path typo = write_case("typo.json", R"({"time": {"dt": 0.01, "ned": 1}})");
-  expect_rejected(run(kSph + " run " + typo.string() + o), {"time.ned", "time.end", "typo.json"}, out);
+  expect_rejected(run(kSph + " run " + typo.string() + o), {"time.ned", "time.end", "typo.json"},
+                  out);
   const fs::path broken = write_case("broken.json", "{\n  \"time\": {\"dt\": 0.01,,}\n}\n");
-  expect_rejected(run(kSph + " run " + broken.string() + o), {"broken.json:2:", "malformed JSON"}, out);
+  expect_rejected(run(kSph + " run " + broken.string() + o), {"broken.json:2:", "malformed JSON"},
+                  out);
   const fs::path vec = write_case("vec.json", R"({"gravity": [0, -9.81]})");
   expect_rejected(run(kSph + " run " + vec.string() + o), {"gravity", "3 numbers"}, out);
   expect_rejected(run(kSph + " run " + (dir_ / "missing.json").string() + o),
@@ -109,9 +113,10 @@ TEST_F(Cli, RejectedRunDoesNotCreateTheOutputFolder) {
 TEST_F(Cli, UnstableRunStopsWithStatus3NamingStepAndCauseAndKeepsFrames) {
   const fs::path out = dir_ / "out";
   // Absurdly stiff with a huge step: the first step throws particles far beyond h.
-  const Result r = run(kSph + " run " + seed() + " -o " + out.string() +
-                       " --set fluid.stiffness=1e9 --set time.dt=0.02 --set time.frame_interval=0.02"
-                       " --set time.end=1");
+  const Result r =
+      run(kSph + " run " + seed() + " -o " + out.string() +
+          " --set fluid.stiffness=1e9 --set time.dt=0.02 --set time.frame_interval=0.02"
+          " --set time.end=1");
   EXPECT_EQ(r.status, 3) << r.out;
   EXPECT_NE(r.out.find("step "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("farther than the kernel support"), std::string::npos) << r.out;
@@ -137,12 +142,14 @@ TEST_F(Cli, SigtermStopsWithStatus130AndACompleteSeries) {
   // Every listed frame exists, and no temporary file is left behind.
   const std::regex entry("file=\"([^\"]+)\"");
   int listed = 0;
-  for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), entry); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(pvd.begin(), pvd.end(), entry); it != std::sregex_iterator();
+       ++it) {
     EXPECT_TRUE(fs::exists(out / (*it)[1].str())) << (*it)[1].str();
     ++listed;
   }
   EXPECT_GE(listed, 1);
-  EXPECT_EQ(std::distance(fs::directory_iterator(out / "particles"), fs::directory_iterator()), listed);
+  EXPECT_EQ(std::distance(fs::directory_iterator(out / "particles"), fs::directory_iterator()),
+            listed);
   for (const auto& e : fs::recursive_directory_iterator(out))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
@@ -168,8 +175,8 @@ TEST_F(Cli, RunWritesResolvedCaseLogAndSeries) {
                        " --set time.end=0.3 --set time.frame_interval=0.1 --set output.format=vtu");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("time per phase: neighbours"), std::string::npos) << r.out;
-  for (const char* f : {"case.json", "log.txt", "particles.pvd", "particles/000000.vtu",
-                        "particles/000003.vtu"})
+  for (const char* f :
+       {"case.json", "log.txt", "particles.pvd", "particles/000000.vtu", "particles/000003.vtu"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
   EXPECT_FALSE(fs::exists(out / "particles/000004.vtu"));
   // The resolved case runs again and reproduces the same frames bit for bit.
@@ -177,7 +184,10 @@ TEST_F(Cli, RunWritesResolvedCaseLogAndSeries) {
   EXPECT_NE(resolved.find("\"provenance\""), std::string::npos);
   EXPECT_NE(resolved.find("\"particle_mass\""), std::string::npos);  // derived value filled in
   const fs::path again = dir_ / "again";
-  ASSERT_EQ(run(kSph + " run " + (out / "case.json").string() + " -o " + again.string() + " --quiet").status, 0);
+  ASSERT_EQ(
+      run(kSph + " run " + (out / "case.json").string() + " -o " + again.string() + " --quiet")
+          .status,
+      0);
   EXPECT_EQ(slurp(out / "particles/000003.vtu"), slurp(again / "particles/000003.vtu"));
   // log.txt holds what the run printed, timings included.
   EXPECT_NE(slurp(out / "log.txt").find("time per phase"), std::string::npos);
@@ -203,8 +213,8 @@ TEST_F(Cli, ProgressLineOnlyOnATerminal) {
 }
 
 TEST_F(Cli, InfoReportsLimitsAndWarnsWhenDtExceedsOne) {
-  const Result ok = run(kSph + " info " + (kSource / "cases/dam_break.json").string() +
-                        " --set time.dt=0.00001");
+  const Result ok =
+      run(kSph + " info " + (kSource / "cases/dam_break.json").string() + " --set time.dt=0.00001");
   ASSERT_EQ(ok.status, 0) << ok.out;
   for (const char* w : {"particles: 8192", "bytes/particle", "CFL", "viscous", "force",
                         "within every limit", "fluid.stiffness"})
@@ -221,10 +231,13 @@ TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
   if (!fs::exists(tools / "pvpython")) GTEST_SKIP() << "no " << tools << " beside the repo";
   const fs::path out = dir_ / "out";
   ASSERT_EQ(run(kSph + " run " + seed() + " -o " + out.string() +
-                " --quiet --set time.end=0.2 --set time.frame_interval=0.05").status, 0);
+                " --quiet --set time.end=0.2 --set time.frame_interval=0.05")
+                .status,
+            0);
   const fs::path js = dir_ / "pv.json";
-  const Result pv = run("bash " + (tools / "pvpython").string() + " " + (tools / "pvinspect.py").string() +
-                        " " + out.string() + " --json " + js.string());
+  const Result pv =
+      run("bash " + (tools / "pvpython").string() + " " + (tools / "pvinspect.py").string() + " " +
+          out.string() + " --json " + js.string());
   ASSERT_EQ(pv.status, 0) << pv.out;
   const std::string rep = slurp(js);
   EXPECT_NE(rep.find("\"timesteps\": 5"), std::string::npos) << rep;

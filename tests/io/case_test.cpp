@@ -1,0 +1,451 @@
+// Case files (io/case.h): values and defaults, every kind of bad input with a message that names
+// the key, the value and what is allowed, --set overrides, and the resolved JSON round trip.
+#include "io/case.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace sph::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The message of the CaseError that parse_case throws, or a failure.
+std::string error_of(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    parse_case(text, "test.json", overrides);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no CaseError for: " << text;
+  return "";
+}
+
+#define EXPECT_CONTAINS(haystack, needle)                          \
+  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) \
+      << "expected \"" << (needle) << "\" in the message:\n  " << (haystack)
+
+void expect_same_vec(Vec3 a, Vec3 b, const std::string& what) {
+  EXPECT_EQ(a.x, b.x) << what << ".x";
+  EXPECT_EQ(a.y, b.y) << what << ".y";
+  EXPECT_EQ(a.z, b.z) << what << ".z";
+}
+
+// Every field of the case, exactly (floats compared with ==). source is not part of the case's
+// meaning and is not compared.
+void expect_same_case(const Case& a, const Case& b) {
+  const SceneDef &x = a.scene, &y = b.scene;
+  EXPECT_EQ(x.name, y.name);
+  expect_same_vec(x.domain.min, y.domain.min, "domain.min");
+  expect_same_vec(x.domain.max, y.domain.max, "domain.max");
+  EXPECT_EQ(x.fluid.rest_density, y.fluid.rest_density);
+  EXPECT_EQ(x.fluid.stiffness, y.fluid.stiffness);
+  EXPECT_EQ(x.fluid.viscosity, y.fluid.viscosity);
+  EXPECT_EQ(x.fluid.clamp_negative_pressure, y.fluid.clamp_negative_pressure);
+  EXPECT_EQ(x.fluid.particle_mass, y.fluid.particle_mass);
+  EXPECT_EQ(x.particles.spacing, y.particles.spacing);
+  EXPECT_EQ(x.particles.radius, y.particles.radius);
+  EXPECT_EQ(x.particles.support_radius, y.particles.support_radius);
+  ASSERT_EQ(x.particles.blocks.size(), y.particles.blocks.size());
+  for (std::size_t i = 0; i < x.particles.blocks.size(); ++i) {
+    expect_same_vec(x.particles.blocks[i].min, y.particles.blocks[i].min, "block min");
+    expect_same_vec(x.particles.blocks[i].max, y.particles.blocks[i].max, "block max");
+  }
+  expect_same_vec(x.particles.initial_velocity, y.particles.initial_velocity, "initial_velocity");
+  expect_same_vec(x.gravity, y.gravity, "gravity");
+  EXPECT_EQ(x.wall_damping, y.wall_damping);
+  EXPECT_EQ(x.time.dt, y.time.dt);
+  EXPECT_EQ(x.time.end, y.time.end);
+  EXPECT_EQ(x.time.frame_interval, y.time.frame_interval);
+  EXPECT_EQ(a.output.format, b.output.format);
+  EXPECT_EQ(a.output.compress, b.output.compress);
+}
+
+const char* kValid = R"({
+  "name": "tank",
+  "domain": { "min": [-1, 0, -0.5], "max": [1, 2, 0.5] },
+  "fluid": { "rest_density": 998.2, "stiffness": 1500 },
+  "particles": {
+    "spacing": 0.05,
+    "support_radius": 0.12,
+    "blocks": [ { "min": [-1, 0, -0.5], "max": [0, 1, 0.5] },
+                { "min": [0.5, 1.5, -0.1], "max": [0.7, 1.7, 0.1] } ],
+    "initial_velocity": [0.25, 0, -0.125]
+  },
+  "walls": { "damping": 0.3 },
+  "time": { "dt": 0.0007, "frame_interval": 0.04 },
+  "output": { "format": "vtu" }
+})";
+
+TEST(Case, ValidTextGivesTheValuesWrittenAndDefaultsElsewhere) {
+  const Case c = parse_case(kValid, "valid.json");
+  const SceneDef& s = c.scene;
+  const SceneDef d;  // the defaults
+  EXPECT_EQ(s.name, "tank");
+  expect_same_vec(s.domain.min, {-1, 0, -0.5f}, "domain.min");
+  expect_same_vec(s.domain.max, {1, 2, 0.5f}, "domain.max");
+  EXPECT_EQ(s.fluid.rest_density, 998.2f);
+  EXPECT_EQ(s.fluid.stiffness, 1500.0f);
+  EXPECT_EQ(s.particles.spacing, 0.05f);
+  EXPECT_EQ(s.particles.support_radius, 0.12f);
+  ASSERT_EQ(s.particles.blocks.size(), 2u);
+  expect_same_vec(s.particles.blocks[1].min, {0.5f, 1.5f, -0.1f}, "blocks[1].min");
+  expect_same_vec(s.particles.blocks[1].max, {0.7f, 1.7f, 0.1f}, "blocks[1].max");
+  expect_same_vec(s.particles.initial_velocity, {0.25f, 0, -0.125f}, "initial_velocity");
+  EXPECT_EQ(s.wall_damping, 0.3f);
+  EXPECT_EQ(s.time.dt, 0.0007);
+  EXPECT_EQ(s.time.frame_interval, 0.04);
+  EXPECT_EQ(c.output.format, "vtu");
+  // Defaults where the text is silent.
+  EXPECT_EQ(s.fluid.viscosity, d.fluid.viscosity);
+  EXPECT_EQ(s.fluid.clamp_negative_pressure, d.fluid.clamp_negative_pressure);
+  EXPECT_EQ(s.particles.radius, d.particles.radius);
+  expect_same_vec(s.gravity, d.gravity, "gravity");
+  EXPECT_EQ(s.time.end, d.time.end);
+  EXPECT_EQ(c.output.compress, OutputDef{}.compress);
+  // The derived mass is filled in, as resolve() computes it.
+  SceneDef r = s;
+  r.fluid.particle_mass = 0;
+  resolve(r);
+  EXPECT_GT(s.fluid.particle_mass, 0.0f);
+  EXPECT_EQ(s.fluid.particle_mass, r.fluid.particle_mass);
+  // And it is about rho0 s^3.
+  EXPECT_NEAR(s.fluid.particle_mass, 998.2 * 0.05 * 0.05 * 0.05, 0.05 * 998.2 * 0.05 * 0.05 * 0.05);
+  // 20 x 20 x 20 lattice points in the first block, 4 x 4 x 4 in the second.
+  EXPECT_EQ(particle_count(s), 8000u + 64u);
+  EXPECT_EQ(initial_positions(s).size(), particle_count(s));
+}
+
+TEST(Case, EmptyObjectIsAllDefaults) {
+  const Case c = parse_case("{}", "empty.json");
+  Case d;
+  resolve(d.scene);
+  d.source = "empty.json";
+  expect_same_case(c, d);
+  EXPECT_EQ(c.source, fs::path("empty.json"));
+}
+
+TEST(Case, ExplicitParticleMassIsKept) {
+  const Case c = parse_case(R"({"fluid": {"particle_mass": 0.125}})", "m.json");
+  EXPECT_EQ(c.scene.fluid.particle_mass, 0.125f);
+}
+
+TEST(Case, MalformedJsonNamesLineAndColumn) {
+  // The second comma on line 3 is the error: column 24.
+  const std::string text = "{\n  \"name\": \"x\",\n  \"time\": { \"dt\": 0.01,, \"end\": 1 }\n}\n";
+  const std::size_t bad = text.find(",,") + 1;
+  const std::size_t line_start = text.rfind('\n', bad) + 1;
+  const std::size_t column = bad - line_start + 1;
+  ASSERT_EQ(column, 24u);
+  const std::string msg = error_of(text);
+  EXPECT_CONTAINS(msg, "test.json:3:" + std::to_string(column) + ":");
+  EXPECT_CONTAINS(msg, "malformed JSON");
+
+  // An unterminated object: the error is at the end of the text, line 2.
+  const std::string cut = "{\n  \"name\": \"x\"";
+  const std::string msg2 = error_of(cut);
+  EXPECT_CONTAINS(msg2, "test.json:2:");
+  EXPECT_CONTAINS(msg2, "malformed JSON");
+
+  // Not an object at all.
+  EXPECT_CONTAINS(error_of("[1, 2, 3]"), "JSON object");
+}
+
+TEST(Case, UnknownKeyNamesThePathAndSuggestsTheNearest) {
+  std::string msg = error_of(R"({"time": {"dtt": 0.01}})");
+  EXPECT_CONTAINS(msg, "time.dtt");
+  EXPECT_CONTAINS(msg, "did you mean time.dt?");
+
+  msg = error_of(R"({"gravty": [0, -9.81, 0]})");
+  EXPECT_CONTAINS(msg, "gravty");
+  EXPECT_CONTAINS(msg, "did you mean gravity?");
+
+  msg = error_of(R"({"particles": {"suport_radius": 0.1}})");
+  EXPECT_CONTAINS(msg, "particles.suport_radius");
+  EXPECT_CONTAINS(msg, "did you mean particles.support_radius?");
+
+  msg = error_of(R"({"time": {"frame_intervall": 0.1}})");
+  EXPECT_CONTAINS(msg, "time.frame_intervall");
+  EXPECT_CONTAINS(msg, "did you mean time.frame_interval?");
+
+  // A key inside a block.
+  msg = error_of(R"({"particles": {"blocks": [{"min": [0,0,0], "max": [1,1,1], "mx": 1}]}})");
+  EXPECT_CONTAINS(msg, "particles.blocks[0].mx");
+}
+
+// A misspelt section is an unknown key too, and its nearest known key is the section.
+TEST(Case, UnknownSectionSuggestsTheNearestSection) {
+  std::string msg = error_of(R"({"fluids": {"viscosity": 1}})");
+  EXPECT_CONTAINS(msg, "unknown key fluids");
+  EXPECT_CONTAINS(msg, "did you mean fluid?");
+
+  msg = error_of(R"({"partcles": {"spacing": 0.1}})");
+  EXPECT_CONTAINS(msg, "unknown key partcles");
+  EXPECT_CONTAINS(msg, "did you mean particles?");
+
+  // "tme" is one letter from "time" (and two from "name", a key of another kind).
+  msg = error_of(R"({"tme": {"dt": 0.1}})");
+  EXPECT_CONTAINS(msg, "unknown key tme");
+  EXPECT_CONTAINS(msg, "did you mean time?");
+}
+
+TEST(Case, WrongTypeNamesTheKeyAndTheTypeExpected) {
+  std::string msg = error_of(R"({"time": {"dt": "fast"}})");
+  EXPECT_CONTAINS(msg, "time.dt");
+  EXPECT_CONTAINS(msg, "must be a number");
+  EXPECT_CONTAINS(msg, "\"fast\"");
+
+  msg = error_of(R"({"fluid": {"stiffness": true}})");
+  EXPECT_CONTAINS(msg, "fluid.stiffness");
+  EXPECT_CONTAINS(msg, "must be a number");
+
+  msg = error_of(R"({"name": 7})");
+  EXPECT_CONTAINS(msg, "name");
+  EXPECT_CONTAINS(msg, "must be a string");
+
+  msg = error_of(R"({"output": {"compress": "yes"}})");
+  EXPECT_CONTAINS(msg, "output.compress");
+  EXPECT_CONTAINS(msg, "true or false");
+
+  msg = error_of(R"({"time": 0.01})");
+  EXPECT_CONTAINS(msg, "time");
+  EXPECT_CONTAINS(msg, "must be an object");
+}
+
+TEST(Case, OutOfRangeNamesKeyValueAndRange) {
+  std::string msg = error_of(R"({"walls": {"damping": 1.5}})");
+  EXPECT_CONTAINS(msg, "walls.damping = 1.5");
+  EXPECT_CONTAINS(msg, "0 <= walls.damping <= 1");
+
+  msg = error_of(R"({"time": {"dt": -0.001}})");
+  EXPECT_CONTAINS(msg, "time.dt = -0.001");
+  EXPECT_CONTAINS(msg, "0 < time.dt");
+
+  msg = error_of(R"({"time": {"dt": 0}})");
+  EXPECT_CONTAINS(msg, "time.dt = 0");
+  EXPECT_CONTAINS(msg, "0 < time.dt");
+
+  msg = error_of(R"({"fluid": {"rest_density": 0}})");
+  EXPECT_CONTAINS(msg, "fluid.rest_density = 0");
+  EXPECT_CONTAINS(msg, "0 < fluid.rest_density");
+
+  msg = error_of(R"({"gravity": [0, -1e9, 0]})");
+  EXPECT_CONTAINS(msg, "gravity[1] = -1000000000");
+  EXPECT_CONTAINS(msg, "-100000 <= gravity[1] <= 100000");
+
+  msg = error_of(R"({"output": {"format": "vtk"}})");
+  EXPECT_CONTAINS(msg, "output.format");
+  EXPECT_CONTAINS(msg, "\"vtk\"");
+  EXPECT_CONTAINS(msg, "\"vtp\", \"vtu\"");
+}
+
+TEST(Case, Vec3NeedsThreeNumbers) {
+  std::string msg = error_of(R"({"gravity": [0, -9.81]})");
+  EXPECT_CONTAINS(msg, "gravity");
+  EXPECT_CONTAINS(msg, "3 numbers");
+  EXPECT_CONTAINS(msg, "[0,-9.81]");
+
+  msg = error_of(R"({"domain": {"max": [1, 1, 1, 1]}})");
+  EXPECT_CONTAINS(msg, "domain.max");
+  EXPECT_CONTAINS(msg, "3 numbers");
+
+  msg = error_of(R"({"particles": {"initial_velocity": [0, "a", 0]}})");
+  EXPECT_CONTAINS(msg, "particles.initial_velocity");
+  EXPECT_CONTAINS(msg, "3 numbers");
+}
+
+TEST(Case, BlockOutsideTheDomainIsRejected) {
+  std::string msg = error_of(R"({"particles": {"blocks": [
+      {"min": [0, 0, 0], "max": [0.5, 0.5, 0.5]},
+      {"min": [0.5, 0.5, 0.5], "max": [1.5, 0.9, 0.9]}]}})");
+  EXPECT_CONTAINS(msg, "particles.blocks[1]");
+  EXPECT_CONTAINS(msg, "outside the domain");
+
+  msg = error_of(R"({"particles": {"blocks": [{"min": [-0.1, 0, 0], "max": [0.5, 0.5, 0.5]}]}})");
+  EXPECT_CONTAINS(msg, "particles.blocks[0]");
+  EXPECT_CONTAINS(msg, "outside the domain");
+
+  // A block with min above max on an axis.
+  msg = error_of(R"({"particles": {"blocks": [{"min": [0, 0.6, 0], "max": [0.5, 0.5, 0.5]}]}})");
+  EXPECT_CONTAINS(msg, "particles.blocks[0]");
+  EXPECT_CONTAINS(msg, "axis y");
+}
+
+TEST(Case, DomainMinMustBeBelowMax) {
+  std::string msg = error_of(R"({"domain": {"min": [0, 0, 0], "max": [1, 0, 1]}})");
+  EXPECT_CONTAINS(msg, "domain.min must be below domain.max");
+  EXPECT_CONTAINS(msg, "axis y");
+
+  msg = error_of(R"({"domain": {"min": [0, 0, 3], "max": [1, 1, 1]}})");
+  EXPECT_CONTAINS(msg, "domain.min must be below domain.max");
+  EXPECT_CONTAINS(msg, "axis z");
+  EXPECT_CONTAINS(msg, "3 >= 1");
+}
+
+TEST(Case, OtherConsistencyChecks) {
+  // The collision radius must leave room inside the domain.
+  std::string msg = error_of(R"({"particles": {"radius": 0.6}})");
+  EXPECT_CONTAINS(msg, "particles.radius = 0.6");
+  // h below the spacing: no neighbours.
+  msg = error_of(R"({"particles": {"spacing": 0.1, "support_radius": 0.05}})");
+  EXPECT_CONTAINS(msg, "particles.support_radius = 0.05");
+  EXPECT_CONTAINS(msg, "particles.spacing = 0.1");
+}
+
+// The values in a message are the ones the user wrote (0.6), not their float approximation
+// widened to double (0.6000000238), which reads as if the file said something else. The loader
+// already writes floats back as the shortest decimal for the same reason (resolved_json).
+TEST(Case, ConsistencyMessagesShowValuesAsWritten) {
+  EXPECT_CONTAINS(error_of(R"({"particles": {"radius": 0.6}})"), "particles.radius = 0.6 ");
+  EXPECT_CONTAINS(error_of(R"({"particles": {"spacing": 0.1, "support_radius": 0.05}})"),
+                  "particles.support_radius = 0.05 is below particles.spacing = 0.1:");
+  EXPECT_CONTAINS(error_of(R"({"domain": {"min": [0.3, 0, 0], "max": [0.1, 1, 1]}})"),
+                  "(axis x: 0.3 >= 0.1)");
+  EXPECT_CONTAINS(
+      error_of(R"({"particles": {"blocks": [{"min": [0, 0.6, 0], "max": [0.5, 0.5, 0.5]}]}})"),
+      "(axis y: 0.6 >= 0.5)");
+}
+
+TEST(Case, SetOverrides) {
+  // A valid override changes the value, and goes through the same checks.
+  Case c = parse_case(kValid, "valid.json", {"time.dt=0.001", "walls.damping=0.9"});
+  EXPECT_EQ(c.scene.time.dt, 0.001);
+  EXPECT_EQ(c.scene.wall_damping, 0.9f);
+  // Overriding a key whose section the file does not have.
+  c = parse_case("{}", "empty.json", {"time.end=2.5", "gravity=[0, 0, -1]"});
+  EXPECT_EQ(c.scene.time.end, 2.5);
+  expect_same_vec(c.scene.gravity, {0, 0, -1}, "gravity");
+  // A bare word is a string.
+  c = parse_case("{}", "empty.json", {"output.format=vtu", "name=run 7"});
+  EXPECT_EQ(c.output.format, "vtu");
+  EXPECT_EQ(c.scene.name, "run 7");
+  // Later overrides win.
+  c = parse_case("{}", "empty.json", {"time.dt=0.002", "time.dt=0.003"});
+  EXPECT_EQ(c.scene.time.dt, 0.003);
+
+  // An unknown key is rejected and the nearest suggested.
+  std::string msg = error_of(kValid, {"time.dtt=0.1"});
+  EXPECT_CONTAINS(msg, "time.dtt");
+  EXPECT_CONTAINS(msg, "did you mean time.dt?");
+  // A section is not a parameter.
+  msg = error_of(kValid, {"time=1"});
+  EXPECT_CONTAINS(msg, "unknown key time");
+  // A value of the wrong type.
+  msg = error_of(kValid, {"time.dt=fast"});
+  EXPECT_CONTAINS(msg, "time.dt");
+  EXPECT_CONTAINS(msg, "must be a number");
+  msg = error_of(kValid, {"output.compress=2"});
+  EXPECT_CONTAINS(msg, "output.compress");
+  EXPECT_CONTAINS(msg, "true or false");
+  // Out of range.
+  msg = error_of(kValid, {"walls.damping=-0.5"});
+  EXPECT_CONTAINS(msg, "walls.damping = -0.5");
+  // Not an assignment.
+  msg = error_of(kValid, {"time.dt"});
+  EXPECT_CONTAINS(msg, "key.path=value");
+}
+
+// Values chosen so that a float printed with too few digits (or read back as a double) would not
+// round-trip: 0.1, 1/3-like fractions, 998.2.
+const char* kAwkward = R"({
+  "name": "awkward",
+  "domain": { "min": [-0.1, 0.3, -0.7], "max": [1.1, 2.3, 0.9] },
+  "fluid": { "rest_density": 998.2, "stiffness": 333.3, "viscosity": 0.0131,
+             "clamp_negative_pressure": false },
+  "particles": {
+    "spacing": 0.0333,
+    "radius": 0.0111,
+    "support_radius": 0.0777,
+    "blocks": [ { "min": [-0.1, 0.3, -0.7], "max": [0.2, 0.6, -0.4] } ],
+    "initial_velocity": [0.1, -0.2, 0.3]
+  },
+  "gravity": [0.01, -9.81, 0.003],
+  "walls": { "damping": 0.15 },
+  "time": { "dt": 0.00033, "end": 0.7, "frame_interval": 0.0123 },
+  "output": { "format": "vtu", "compress": false }
+})";
+
+TEST(Case, ResolvedJsonRoundTrips) {
+  for (const char* text : {kValid, kAwkward, "{}"}) {
+    const Case c = parse_case(text, "a.json");
+    const std::string resolved = resolved_json(c);
+    const Case back = parse_case(resolved, "resolved.json");
+    SCOPED_TRACE(resolved);
+    expect_same_case(back, c);
+    // Writing the read-back case gives the same text: nothing is lost or added.
+    EXPECT_EQ(resolved_json(back), resolved);
+
+    // With provenance: the loader ignores it, and the case is the same.
+    const std::string with = resolved_json(
+        c, R"({"program": "sph", "version": "0.1.0", "written": "2024-01-01T00:00:00Z"})");
+    EXPECT_NE(with.find("\"provenance\""), std::string::npos);
+    EXPECT_NE(with.find("0.1.0"), std::string::npos);
+    const Case back2 = parse_case(with, "with_provenance.json");
+    expect_same_case(back2, c);
+    EXPECT_EQ(resolved_json(back2), resolved);
+  }
+}
+
+TEST(Case, ResolvedJsonWritesFloatsShortest) {
+  const Case c = parse_case(kAwkward, "a.json");
+  const std::string resolved = resolved_json(c);
+  // 0.0333 as a float is 0.033300001919269562; the file should read as the user wrote it.
+  EXPECT_NE(resolved.find("0.0333"), std::string::npos) << resolved;
+  EXPECT_EQ(resolved.find("0.03330000"), std::string::npos) << resolved;
+  EXPECT_NE(resolved.find("998.2"), std::string::npos) << resolved;
+}
+
+TEST(Case, LoadCaseReportsAMissingFile) {
+  try {
+    load_case("/nonexistent/folder/case.json");
+    FAIL() << "no CaseError";
+  } catch (const CaseError& e) {
+    EXPECT_CONTAINS(e.what(), "/nonexistent/folder/case.json");
+  }
+}
+
+TEST(Case, EveryShippedCaseLoads) {
+  const fs::path folder = fs::path(SPH_SOURCE_DIR) / "cases";
+  std::size_t loaded = 0;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.path().extension() != ".json") continue;
+    SCOPED_TRACE(entry.path().string());
+    Case c;
+    ASSERT_NO_THROW(c = load_case(entry.path())) << entry.path();
+    EXPECT_EQ(c.source, entry.path());
+    EXPECT_GT(particle_count(c.scene), 0u);
+    EXPECT_GT(c.scene.fluid.particle_mass, 0.0f);
+    // And each round-trips through its resolved form.
+    expect_same_case(parse_case(resolved_json(c), "resolved"), c);
+    ++loaded;
+  }
+  EXPECT_GE(loaded, 2u);
+}
+
+// The numbers tests/solver uses for the seed scene are the ones in cases/seed_box.json.
+TEST(Case, SeedBoxHasTheCourseProjectNumbers) {
+  const Case c = load_case(fs::path(SPH_SOURCE_DIR) / "cases" / "seed_box.json");
+  const SceneDef& s = c.scene;
+  expect_same_vec(s.domain.min, {0, 0, 0}, "domain.min");
+  expect_same_vec(s.domain.max, {4, 4, 2}, "domain.max");
+  EXPECT_EQ(s.fluid.rest_density, 20.0f);
+  EXPECT_EQ(s.fluid.stiffness, 8.0f);
+  EXPECT_EQ(s.fluid.viscosity, 0.5f);
+  EXPECT_EQ(s.particles.spacing, 0.2f);
+  EXPECT_EQ(s.particles.radius, 0.1f);
+  EXPECT_EQ(s.particles.support_radius, 0.6f);
+  ASSERT_EQ(s.particles.blocks.size(), 1u);
+  expect_same_vec(s.particles.blocks[0].min, {0, 0, 0}, "block min");
+  expect_same_vec(s.particles.blocks[0].max, {2, 4, 2}, "block max");
+  expect_same_vec(s.gravity, {0, -9.81f, 0}, "gravity");
+  EXPECT_EQ(s.wall_damping, 0.8f);
+  EXPECT_EQ(s.time.dt, 0.015);
+  EXPECT_FALSE(s.fluid.clamp_negative_pressure);
+  EXPECT_EQ(particle_count(s), 2000u);
+}
+
+}  // namespace
+}  // namespace sph::io

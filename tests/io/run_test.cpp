@@ -1,0 +1,243 @@
+// run_case (io/run.h): the output folder of a run, frames exactly at multiples of the frame
+// interval (and at the end time), and the same bytes on 1 and 2 threads.
+#include "io/run.h"
+
+#include <gtest/gtest.h>
+#include <vtkNew.h>
+#include <vtkXMLDataElement.h>
+#include <vtkXMLDataParser.h>
+
+#include <cfloat>
+#include <cmath>
+#include <cstdlib>
+#include <iomanip>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "io/case.h"
+#include "io/vtk_io.h"
+#include "solver/errors.h"
+#include "temp_dir.h"
+
+namespace sph::io {
+namespace {
+
+namespace fs = std::filesystem;
+using test::entries;
+using test::TempDir;
+
+// The seed scene's fluid with a small block: 5 x 10 x 5 = 250 particles. dt = 0.015 s does not
+// divide the 0.05 s frame interval.
+const char* kSmallSeed = R"({
+  "name": "small_seed",
+  "domain": { "min": [0, 0, 0], "max": [4, 4, 2] },
+  "fluid": { "rest_density": 20.0, "stiffness": 8.0, "viscosity": 0.5,
+             "clamp_negative_pressure": false },
+  "particles": { "spacing": 0.2, "radius": 0.1, "support_radius": 0.6,
+                 "blocks": [ { "min": [0, 0, 0], "max": [1, 2, 1] } ] },
+  "gravity": [0, -9.81, 0],
+  "walls": { "damping": 0.8 },
+  "time": { "dt": 0.015, "end": 0.3, "frame_interval": 0.05 }
+})";
+
+// One particle at (2, 3.5, 1) falling freely: its state at time t is known exactly,
+// y = 3.5 - g t^2 / 2 and v = -g t, whatever the sequence of step sizes (the trapezoidal update
+// is exact for a constant acceleration). dt = 0.003 s does not divide 0.02 s, and the end
+// time 0.13 s is not a multiple of it.
+const char* kFreeFall = R"({
+  "name": "free_fall",
+  "domain": { "min": [0, 0, 0], "max": [4, 4, 2] },
+  "fluid": { "rest_density": 20.0, "stiffness": 8.0, "viscosity": 0.5 },
+  "particles": { "spacing": 0.2, "radius": 0.1, "support_radius": 0.6,
+                 "blocks": [ { "min": [1.9, 3.4, 0.9], "max": [2.1, 3.6, 1.1] } ] },
+  "gravity": [0, -9.81, 0],
+  "time": { "dt": 0.003, "end": 0.13, "frame_interval": 0.02 }
+})";
+
+std::string frame_file(std::size_t k, const std::string& ext) {
+  std::ostringstream s;
+  s << "particles/" << std::setw(6) << std::setfill('0') << k << "." << ext;
+  return s.str();
+}
+
+struct PvdEntry {
+  double time;
+  std::string file;
+};
+
+std::vector<PvdEntry> parse_pvd(const fs::path& file) {
+  vtkNew<vtkXMLDataParser> parser;
+  parser->SetFileName(file.c_str());
+  std::vector<PvdEntry> out;
+  if (parser->Parse() != 1) {
+    ADD_FAILURE() << file << " is not valid XML";
+    return out;
+  }
+  vtkXMLDataElement* collection = parser->GetRootElement()->FindNestedElementWithName("Collection");
+  if (!collection) {
+    ADD_FAILURE() << "no Collection in " << file;
+    return out;
+  }
+  for (int i = 0; i < collection->GetNumberOfNestedElements(); ++i) {
+    vtkXMLDataElement* e = collection->GetNestedElement(i);
+    out.push_back({std::strtod(e->GetAttribute("timestep"), nullptr), e->GetAttribute("file")});
+  }
+  return out;
+}
+
+RunReport run(const Case& c, const fs::path& out, int threads, std::ostream* console = nullptr) {
+  RunOptions o;
+  o.out = out;
+  o.threads = threads;
+  o.console = console;
+  o.version = "test";
+  return run_case(c, o);
+}
+
+TEST(FrameTimes, MultiplesOfTheIntervalThenTheEnd) {
+  TimeDef t;
+  t.dt = 0.003;
+  t.frame_interval = 0.02;
+  t.end = 0.13;
+  std::vector<double> f = frame_times(t);
+  ASSERT_EQ(f.size(), 8u);
+  for (std::size_t k = 0; k < 7; ++k) EXPECT_EQ(f[k], double(k) * 0.02) << k;
+  EXPECT_EQ(f.back(), 0.13);
+
+  // An end that is a multiple gets no extra frame next to it.
+  t.end = 0.1;
+  f = frame_times(t);
+  ASSERT_EQ(f.size(), 6u);
+  EXPECT_NEAR(f.back(), 0.1, 1e-15);
+  t.end = 10.0;
+  t.frame_interval = 0.05;
+  EXPECT_EQ(frame_times(t).size(), 201u);
+  // An end of 0: the initial frame only.
+  t.end = 0.0;
+  EXPECT_EQ(frame_times(t), std::vector<double>{0.0});
+}
+
+TEST(Run, WritesTheOutputFolder) {
+  TempDir dir("run");
+  const Case c = parse_case(kSmallSeed, "small_seed.json");
+  const fs::path out = dir / "out";  // does not exist yet: run_case creates it
+  std::ostringstream console;
+  const RunReport rep = run(c, out, 1, &console);
+  const std::vector<double> times = frame_times(c.scene.time);
+  ASSERT_EQ(times.size(), 7u);  // 0, 0.05, ..., 0.3
+
+  EXPECT_EQ(entries(out),
+            (std::set<std::string>{"case.json", "log.txt", "particles", "particles.pvd"}));
+  std::set<std::string> frames;
+  for (std::size_t k = 0; k < times.size(); ++k) frames.insert(frame_file(k, "vtp").substr(10));
+  EXPECT_EQ(entries(out / "particles"), frames) << "one file per frame, nothing else";
+
+  // The .pvd lists them at exactly the frame times.
+  const std::vector<PvdEntry> listed = parse_pvd(out / "particles.pvd");
+  ASSERT_EQ(listed.size(), times.size());
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    EXPECT_EQ(listed[k].time, times[k]) << "frame " << k;
+    EXPECT_EQ(listed[k].file, frame_file(k, "vtp"));
+    EXPECT_EQ(read_particles(out / listed[k].file).size(), 250u) << listed[k].file;
+  }
+
+  // case.json is the resolved case: it loads back to the same case.
+  const Case back = load_case(out / "case.json");
+  EXPECT_EQ(resolved_json(back), resolved_json(c));
+  EXPECT_NE(test::read_bytes(out / "case.json").find("\"provenance\""), std::string::npos);
+
+  // The log holds what the console got.
+  const std::string log = test::read_bytes(out / "log.txt");
+  EXPECT_NE(log.find("done:"), std::string::npos) << log;
+  EXPECT_EQ(log, console.str());
+
+  EXPECT_EQ(rep.frames, times.size());
+  EXPECT_EQ(rep.particles, 250u);
+  EXPECT_NEAR(rep.simulated, 0.3, 1e-12);
+  // 0.3 s at 0.015 s, with the step before each of the 6 frames possibly shortened: the whole
+  // steps plus at most one short step per frame.
+  EXPECT_GE(rep.steps, 20);
+  EXPECT_LE(rep.steps, 20 + 6);
+}
+
+// Frames are written at exactly k * frame_interval, and at the end time, although dt does not
+// divide the interval: the state in each frame is the exact free fall at that time. A frame
+// taken at the nearest step instead (up to 0.003 s off) would be off by g * 0.001 s = 0.01 m/s
+// or more in velocity. The tolerances cover float rounding: about 50 steps of half an ulp of
+// values below 4 (2.4e-7) each.
+TEST(Run, FramesLandExactlyOnTheFrameTimes) {
+  TempDir dir("run");
+  const Case c = parse_case(kFreeFall, "free_fall.json");
+  ASSERT_EQ(particle_count(c.scene), 1u);
+  const fs::path out = dir / "out";
+  run(c, out, 1);
+  const std::vector<double> times = frame_times(c.scene.time);
+  ASSERT_EQ(times.size(), 8u);
+  const std::vector<PvdEntry> listed = parse_pvd(out / "particles.pvd");
+  ASSERT_EQ(listed.size(), times.size());
+  EXPECT_EQ(listed.back().time, 0.13) << "the end time gets the last frame";
+  const double g = 9.81;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    const double t = k + 1 < times.size() ? double(k) * 0.02 : 0.13;
+    EXPECT_EQ(listed[k].time, t) << "frame " << k;
+    Particles p = read_particles(out / listed[k].file);
+    ASSERT_EQ(p.size(), 1u);
+    EXPECT_NEAR(p.velocity[0].y, -g * t, 1e-5) << "frame " << k << " at t = " << t;
+    EXPECT_NEAR(p.position[0].y, 3.5 - 0.5 * g * t * t, 1e-5) << "frame " << k << " at t = " << t;
+    EXPECT_EQ(p.velocity[0].x, 0.0f);
+    EXPECT_EQ(p.position[0].x, 2.0f);
+  }
+}
+
+TEST(Run, SameBytesOnOneAndTwoThreads) {
+  TempDir dir("run");
+  for (const char* format : {"vtp", "vtu"}) {
+    SCOPED_TRACE(format);
+    const Case c =
+        parse_case(kSmallSeed, "small_seed.json", {std::string("output.format=") + format});
+    run(c, dir / (std::string("one.") + format), 1);
+    run(c, dir / (std::string("two.") + format), 2);
+    const fs::path a = dir / (std::string("one.") + format) / "particles";
+    const fs::path b = dir / (std::string("two.") + format) / "particles";
+    const std::set<std::string> files = entries(a);
+    ASSERT_EQ(files.size(), frame_times(c.scene.time).size());
+    EXPECT_EQ(entries(b), files);
+    for (const std::string& f : files) {
+      const std::string x = test::read_bytes(a / f), y = test::read_bytes(b / f);
+      ASSERT_FALSE(x.empty());
+      EXPECT_TRUE(x == y) << f << " differs between 1 and 2 threads";
+    }
+    // The fluid moved, so equal frames are not trivially equal.
+    const std::string first = *files.begin(), last = *files.rbegin();
+    EXPECT_NE(test::read_bytes(a / first), test::read_bytes(a / last));
+  }
+}
+
+// A run that goes unstable stops with UnstableError and keeps a readable series of the frames
+// before it: here k = 1e6 with the seed's dt, a hundred times the CFL limit.
+TEST(Run, AnUnstableRunKeepsTheFramesWrittenBeforeIt) {
+  TempDir dir("run");
+  const Case c = parse_case(kSmallSeed, "small_seed.json", {"fluid.stiffness=1e6"});
+  const fs::path out = dir / "out";
+  EXPECT_THROW(run(c, out, 1), UnstableError);
+  const std::vector<PvdEntry> listed = parse_pvd(out / "particles.pvd");
+  ASSERT_GE(listed.size(), 1u);
+  EXPECT_EQ(entries(out / "particles").size(), listed.size()) << "no unlisted or partial frame";
+  for (std::size_t k = 0; k < listed.size(); ++k) {
+    EXPECT_EQ(listed[k].time, frame_times(c.scene.time)[k]);
+    EXPECT_EQ(read_particles(out / listed[k].file).size(), 250u);
+  }
+  EXPECT_NE(test::read_bytes(out / "log.txt").find("unstable"), std::string::npos);
+}
+
+TEST(Run, AnOutputFolderThatCannotBeCreatedThrows) {
+  TempDir dir("run");
+  test::write_bytes(dir / "file", "a file, not a folder");
+  const Case c = parse_case(kFreeFall, "free_fall.json");
+  EXPECT_THROW(run(c, dir / "file" / "out", 1), IoError);
+  EXPECT_EQ(entries(dir.path()), std::set<std::string>{"file"});
+}
+
+}  // namespace
+}  // namespace sph::io
