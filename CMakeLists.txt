@@ -23,7 +23,7 @@ find_package(CLI11 REQUIRED)
 
 add_library(sph_warnings INTERFACE)
 target_compile_options(sph_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                       -Wno-sign-conversion)
+                       -Wno-sign-conversion -Wno-restrict)  # GCC 12 false positives in <string>
 if(SPH_SANITIZE)
   target_compile_options(sph_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(sph_warnings INTERFACE -fsanitize=address,undefined)

@@ -1,7 +1,7 @@
 // The sph command line: parses arguments and calls the libraries. Exit statuses:
-// 0 success, 2 bad input (case file, --set, arguments), 3 the run went unstable,
-// 4 a file could not be written or read mid-run, 130 stopped by SIGINT or SIGTERM (every
-// frame written before is whole and listed).
+// 0 success, 1 `sph check` found a frame that is not closed and manifold, 2 bad input (case file,
+// --set, arguments), 3 the run went unstable, 4 a file could not be written or read mid-run, 130
+// stopped by SIGINT or SIGTERM (every frame written before is whole and listed).
 #include <omp.h>
 #include <unistd.h>
 
@@ -16,6 +16,7 @@
 
 #include "io/case.h"
 #include "io/run.h"
+#include "io/surface_run.h"
 #include "io/vtk_io.h"
 #include "solver/errors.h"
 #include "solver/simulation.h"
@@ -28,7 +29,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-enum Exit { kOk = 0, kBadInput = 2, kUnstable = 3, kIoError = 4, kInterrupted = 130 };
+enum Exit {
+  kOk = 0,
+  kCheckFailed = 1,
+  kBadInput = 2,
+  kUnstable = 3,
+  kIoError = 4,
+  kInterrupted = 130
+};
 
 // Set by SIGINT/SIGTERM; the run loop polls it between steps, so the frame being written is
 // finished and the .pvd stays complete. The only global: a signal handler needs one.
@@ -67,6 +75,17 @@ int cmd_run(const std::string& case_file, const std::string& out,
   sigaction(SIGTERM, &sa, nullptr);
   sph::io::run_case(c, o);
   return kOk;
+}
+
+int cmd_surface(const std::string& out, const std::vector<std::string>& sets, int threads) {
+  const sph::io::Case c = sph::io::surface_settings(out, sets);
+  sph::io::surface_series(out, c.surface, threads, &std::cout, c.surface_output);
+  return kOk;
+}
+
+int cmd_check(const std::string& out) {
+  const sph::io::CheckReport r = sph::io::check_series(out, std::cout);
+  return r.closed_and_manifold() ? kOk : kCheckFailed;
 }
 
 std::string sec(double s) {
@@ -158,6 +177,18 @@ int main(int argc, char** argv) {
   info->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
   info->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024));
 
+  std::string folder;
+  CLI::App* surface =
+      app.add_subcommand("surface", "surface an existing particle series (OUT/particles.pvd)");
+  surface->add_option("out", folder, "output folder of sph run")->required();
+  surface->add_option("--set", sets, "override a surface setting: surface.key=value (repeatable)");
+  surface->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024));
+
+  CLI::App* check = app.add_subcommand(
+      "check",
+      "certify every surface frame (closed, manifold, oriented, self-intersections, volume)");
+  check->add_option("out", folder, "output folder holding surface.pvd")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -168,6 +199,8 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(case_file, out, sets, threads, quiet);
     if (*info) return cmd_info(case_file, sets, threads);
+    if (*surface) return cmd_surface(folder, sets, threads);
+    if (*check) return cmd_check(folder);
   } catch (const sph::io::CaseError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kBadInput;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 namespace sph::io {
 
@@ -97,6 +98,29 @@ void describe(V& v, Case& c) {
            "simulated time between written frames");
   v.text("output.format", c.output.format, {"vtp", "vtu"}, "particle file format");
   v.boolean("output.compress", c.output.compress, "zlib-compress the binary arrays");
+  // Lengths of the surface are in particle spacings s (surface/reconstruct.h says what each
+  // trades); validate() adds the checks between them.
+  if (v.section("surface", c.surface_enabled)) {
+    SurfaceDef& f = c.surface;
+    v.number("surface.cell_size", f.cell_size, "s", Range{0.05, 3},
+             "grid cell edge; halving it: ~4x triangles, ~8x work");
+    v.number("surface.kernel_radius", f.kernel_radius, "s", Range{1.5, 6},
+             "support of the field's kernel; larger is smoother");
+    v.number("surface.isolated_kernel_radius", f.isolated_kernel_radius, "s", Range{0.5, 6},
+             "kernel of a particle with no neighbours (drops)");
+    v.number("surface.iso", f.iso, "1", Range{0, 1, true, true},
+             "level of the volume fraction where the surface lies");
+    v.number("surface.smoothing_iterations", f.smoothing_iterations, "passes", Range{0, 200},
+             "windowed-sinc smoothing passes (0 = off)");
+    v.number("surface.smoothing_pass_band", f.smoothing_pass_band, "1", open_lo(0, 2),
+             "pass band of the smoothing; lower smooths more");
+    v.text("surface.volume", f.volume, {"rest", "density"},
+           "particle volume in the field: m/rho0 or m/rho_j");
+    v.text("surface.format", c.surface_output.format, {"vtp", "vtu"}, "surface file format");
+    v.boolean("surface.compress", c.surface_output.compress, "zlib-compress the binary arrays");
+    v.text("surface.extra_format", c.surface_output.extra_format, {"none", "ply", "obj"},
+           "also write each surface frame as .ply or .obj");
+  }
 }
 
 // ---- reading -------------------------------------------------------------------------------
@@ -111,6 +135,9 @@ double clean(float x) {
 double clean(double x) {
   return x;
 }
+int clean(int x) {
+  return x;
+}
 
 class Reader {
  public:
@@ -122,8 +149,19 @@ class Reader {
     if (!j) return;
     if (!j->is_number())
       fail(key + " must be a number (" + unit + "), got " + type_name(*j) + " " + show(*j));
-    check_range(key, j->get<double>(), unit, r);
-    out = static_cast<T>(j->get<double>());
+    const double x = j->get<double>();
+    if constexpr (std::is_integral_v<T>)
+      if (x != std::floor(x)) fail(key + " = " + num(x) + " must be a whole number");
+    check_range(key, x, unit, r);
+    out = static_cast<T>(x);
+  }
+  // An optional block: present in the file (as an object) or not.
+  bool section(const std::string& key, bool& on) {
+    const json* j = find(key);
+    on = j != nullptr;
+    if (j && !j->is_object())
+      fail(key + " must be an object {...}, got " + type_name(*j) + " " + show(*j));
+    return on;
   }
   void vec3(const std::string& key, Vec3& out, const char* unit, Range r, const char*) {
     const json* j = find(key);
@@ -205,7 +243,8 @@ class Reader {
   }
   void check_range(const std::string& key, double x, const char* unit, Range r) const {
     if (!r.contains(x))
-      fail(key + " = " + num(x) + " is out of range: allowed " + r.text(key) + " (" + unit + ")");
+      fail(key + " = " + num(x) + " is out of range: allowed " + r.text(key) +
+           (std::string(unit) == "1" ? std::string() : " (" + std::string(unit) + ")"));
   }
   Vec3 read_vec3(const std::string& key, const json& j, const char* unit, Range r) const {
     if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() ||
@@ -239,6 +278,7 @@ struct KeyCollector {
   void boxes(const std::string& k, std::vector<Box>&, const char*, const char*) {
     keys.push_back(k);
   }
+  bool section(const std::string&, bool&) { return true; }
 };
 
 std::vector<std::string> known_keys() {
@@ -291,7 +331,7 @@ void check_unknown(const json& j, const std::string& prefix, const Reader& r) {
   for (const auto& [name, value] : j.items()) {
     const std::string path = prefix.empty() ? name : prefix + "." + name;
     if (prefix.empty() && name == "provenance") continue;  // written by sph, ignored
-    if (r.known().count(path)) continue;
+    if (r.known().count(path) && !value.is_object()) continue;
     if (!is_prefix_of_known(path)) {
       std::string allowed;
       for (const std::string& k : known_keys())
@@ -371,6 +411,13 @@ void check_consistency(const Case& c, const Reader& r) {
            " is below particles.spacing = " + Reader::num(s.particles.spacing) +
            ": particles would have no neighbours; allowed support_radius >= spacing (2 to 3 "
            "spacings is usual)");
+  if (c.surface_enabled) {
+    try {
+      validate(c.surface);
+    } catch (const std::invalid_argument& e) {
+      r.fail(e.what());
+    }
+  }
   const std::size_t n = particle_count(s);
   constexpr std::size_t kMaxParticles = 500'000'000;
   if (n > kMaxParticles)
@@ -402,6 +449,7 @@ class Writer {
     at(k) = v;
   }
   void boolean(const std::string& k, bool& v, const char*) { at(k) = v; }
+  bool section(const std::string&, bool& on) { return on; }
   void boxes(const std::string& k, std::vector<Box>& v, const char*, const char*) {
     json a = json::array();
     for (const Box& b : v)
@@ -428,7 +476,7 @@ class Describer {
   std::ostringstream out;
   template <class T>
   void number(const std::string& k, T& v, const char* unit, Range r, const char* doc) {
-    line(k, Reader::num(clean(v)), unit, r.text("x"), doc);
+    line(k, Reader::num(double(clean(v))), unit, r.text("x"), doc);
   }
   void vec3(const std::string& k, Vec3& v, const char* unit, Range, const char* doc) {
     line(k,
@@ -445,6 +493,7 @@ class Describer {
   void boolean(const std::string& k, bool& v, const char* doc) {
     line(k, v ? "true" : "false", "", "true|false", doc);
   }
+  bool section(const std::string&, bool& on) { return on; }
   void boxes(const std::string& k, std::vector<Box>& v, const char* unit, const char* doc) {
     line(k, std::to_string(v.size()) + " block(s)", unit, "", doc);
   }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "solver/scene.h"
+#include "surface/reconstruct.h"
 
 namespace sph::io {
 
@@ -26,9 +27,20 @@ struct OutputDef {
   bool compress = true;        // zlib-compress the binary arrays
 };
 
+struct SurfaceOutputDef {
+  std::string format = "vtp";         // "vtp" (vtkPolyData) or "vtu" (vtkUnstructuredGrid)
+  bool compress = true;               // zlib-compress the binary arrays
+  std::string extra_format = "none";  // also write each frame as "ply" or "obj", or "none"
+};
+
 struct Case {
   SceneDef scene;
   OutputDef output;
+  // A "surface" block in the case (or any --set surface.key=...) asks for a surface mesh per
+  // frame; without one no surface code runs.
+  bool surface_enabled = false;
+  SurfaceDef surface;
+  SurfaceOutputDef surface_output;
   std::filesystem::path source;  // the file it came from ("" for text)
 };
 

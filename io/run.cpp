@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "io/surface_run.h"
 #include "io/vtk_io.h"
 #include "solver/errors.h"
 
@@ -68,12 +69,6 @@ std::string clock_text(double seconds) {
   return o.str();
 }
 
-std::string frame_name(std::size_t k, const std::string& ext) {
-  std::ostringstream s;
-  s << std::setw(6) << std::setfill('0') << k << "." << ext;
-  return s.str();
-}
-
 std::string provenance(const std::string& version, const Case& c) {
   const std::time_t now = std::time(nullptr);
   char date[32];
@@ -84,6 +79,51 @@ std::string provenance(const std::string& version, const Case& c) {
 }
 
 }  // namespace
+
+// A ParaView script for the whole output: `paraview --script=OUT/view.py`. Also runs under
+// pvpython, saving a picture of the last frame to $SPH_VIEW_SCREENSHOT when that is set.
+std::string view_script(bool surface) {
+  std::string s = R"PY(# Opens this sph output in ParaView: paraview --script=view.py
+# (under pvpython, set SPH_VIEW_SCREENSHOT=file.png to save a picture of the last frame)
+import os
+from paraview.simple import *
+here = os.path.dirname(os.path.abspath(__file__))
+view = GetActiveViewOrCreate("RenderView")
+particles = PVDReader(registrationName="particles", FileName=os.path.join(here, "particles.pvd"))
+shown = Show(particles, view)
+shown.SetRepresentationType("Points")
+shown.PointSize = 2
+ColorBy(shown, ("POINTS", "velocity", "Magnitude"))
+lut = GetColorTransferFunction("velocity")
+lut.ApplyPreset("Viridis (matplotlib)", True)
+shown.SetScalarBarVisibility(view, True)
+)PY";
+  if (surface)
+    s +=
+        R"PY(surface = PVDReader(registrationName="surface", FileName=os.path.join(here, "surface.pvd"))
+water = Show(surface, view)
+water.SetRepresentationType("Surface")
+water.ColorArrayName = [None, ""]
+water.DiffuseColor = [0.25, 0.55, 0.95]
+water.Opacity = 0.6
+water.Specular = 0.4
+)PY";
+  s += R"PY(scene = GetAnimationScene()
+scene.UpdateAnimationUsingDataTimeSteps()
+scene.GoToLast()
+shown.RescaleTransferFunctionToDataRange(False, True)
+view.CameraPosition = [0, 0, 1]
+view.CameraViewUp = [0, 1, 0]
+ResetCamera(view)
+Render(view)
+shot = os.environ.get("SPH_VIEW_SCREENSHOT")
+if shot:
+    view.ViewSize = [1200, 700]
+    SaveScreenshot(shot, view)
+    os._exit(0)
+)PY";
+  return s;
+}
 
 std::vector<double> frame_times(const TimeDef& time) {
   std::vector<double> t;
@@ -100,6 +140,7 @@ RunReport run_case(const Case& c, const RunOptions& o) {
   if (ec) throw IoError(o.out.string() + ": cannot create the output folder: " + ec.message());
 
   write_file_atomic(o.out / "case.json", resolved_json(c, provenance(o.version, c)));
+  write_file_atomic(o.out / "view.py", view_script(c.surface_enabled));
   Log log(o.out / "log.txt", o.console);
   const bool vtu = c.output.format == "vtu";
   const std::string ext = vtu ? "vtu" : "vtp";
@@ -118,14 +159,36 @@ RunReport run_case(const Case& c, const RunOptions& o) {
            std::to_string(o.threads) + " thread(s)");
 
   PvdCollection pvd(o.out / "particles.pvd");
+  PvdCollection surface_pvd(o.out / "surface.pvd");
+  if (c.surface_enabled) {
+    fs::create_directories(o.out / "surface", ec);
+    if (ec) throw IoError((o.out / "surface").string() + ": cannot create: " + ec.message());
+  }
   auto write_frame = [&](std::size_t k, double t) {
-    const auto t0 = Clock::now();
-    const std::string rel = "particles/" + frame_name(k, ext);
+    auto t0 = Clock::now();
+    const std::string rel = "particles/" + frame_file_name(k, ext);
     write_particles(sim.particles(), o.out / rel, fmt, c.output.compress);
     pvd.add(t, rel);
     pvd.write();
     rep.output_seconds += since(t0);
     ++rep.frames;
+    if (!c.surface_enabled) return;
+    t0 = Clock::now();
+    // In id order, as the file holds them: `sph surface OUT` then rebuilds the same mesh.
+    Particles p = sim.particles();
+    p.permute(id_order(p));
+    SurfaceTimes st;
+    SurfaceMesh mesh;
+    try {
+      mesh = surface_of(p, c.scene, c.surface, o.threads, &st);
+    } catch (const std::length_error& e) {
+      throw CaseError("frame " + std::to_string(k) + " (t = " + fixed(t, 4) + " s): " + e.what() +
+                      "; allowed: a larger surface.cell_size");
+    }
+    surface_pvd.add(t, write_surface_frame(mesh, o.out, k, c.surface_output));
+    surface_pvd.write();
+    rep.surface_seconds += since(t0);
+    rep.surface_triangles += mesh.triangles.size();
   };
 
   // Step 0's densities and pressures belong in frame 0.
@@ -169,7 +232,7 @@ RunReport run_case(const Case& c, const RunOptions& o) {
   rep.phases = sim.phase_times();
 
   const PhaseTimes& p = rep.phases;
-  const double total = p.total() + rep.output_seconds;
+  const double total = p.total() + rep.output_seconds + rep.surface_seconds;
   auto part = [&](const char* name, double s) {
     return std::string(name) + " " + fixed(s, 2) + " s (" +
            fixed(100 * s / std::max(total, 1e-12), 0) + "%)";
@@ -182,7 +245,13 @@ RunReport run_case(const Case& c, const RunOptions& o) {
            " M particle-steps/s per thread");
   log.line("time per phase: " + part("neighbours", p.neighbours) + ", " +
            part("density", p.density) + ", " + part("forces", p.forces) + ", " +
-           part("integration", p.integration) + ", " + part("output", rep.output_seconds));
+           part("integration", p.integration) + ", " + part("output", rep.output_seconds) +
+           (c.surface_enabled ? ", " + part("surface", rep.surface_seconds) : std::string()));
+  if (c.surface_enabled)
+    log.line("surface: " + std::to_string(rep.frames) + " frames, " +
+             std::to_string(rep.surface_triangles) + " triangles -> " +
+             (o.out / "surface.pvd").string() + " (sph check " + o.out.string() +
+             " certifies them)");
   return rep;
 }
 

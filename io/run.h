@@ -4,6 +4,7 @@
 // OUT/case.json        the resolved case, with provenance
 // OUT/particles.pvd    one DataSet per frame, timestep = simulated seconds
 // OUT/particles/NNNNNN.vtp (or .vtu)
+// OUT/surface.pvd, OUT/surface/NNNNNN.vtp   when the case has a "surface" block
 // OUT/log.txt          what the run printed, with timings
 // Frames land exactly on multiples of time.frame_interval: the step before a frame is shortened
 // to reach it. Every file is written whole (temporary name, then rename), and the .pvd is
@@ -45,7 +46,9 @@ struct RunReport {
   std::size_t particles = 0;
   double simulated = 0;  // s
   double wall_seconds = 0;
-  double output_seconds = 0;  // writing frames
+  double output_seconds = 0;   // writing particle frames
+  double surface_seconds = 0;  // reconstructing and writing surface frames
+  std::size_t surface_triangles = 0;
   PhaseTimes phases;
 };
 

@@ -34,14 +34,11 @@ namespace sph::io {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-// A sibling of file, hidden, unique to this process: renamed onto file when complete.
 fs::path temporary_for(const fs::path& file) {
   return file.parent_path() / ("." + file.filename().string() + ".tmp" + std::to_string(getpid()));
 }
 
-void commit(const fs::path& tmp, const fs::path& file) {
+void commit_file(const fs::path& tmp, const fs::path& file) {
   std::error_code ec;
   fs::rename(tmp, file, ec);
   if (ec) {
@@ -50,9 +47,17 @@ void commit(const fs::path& tmp, const fs::path& file) {
   }
 }
 
+std::string frame_file_name(std::size_t k, const std::string& ext) {
+  std::ostringstream s;
+  s << std::setw(6) << std::setfill('0') << k << "." << ext;
+  return s.str();
+}
+
+namespace {}  // namespace
+
 // Point k of the output is the particle with id k, when ids are 0..n-1 (they are unless a
 // model adds or removes particles); otherwise the solver's order is kept.
-std::vector<uint32_t> output_order(const Particles& p) {
+std::vector<uint32_t> id_order(const Particles& p) {
   const std::size_t n = p.size();
   std::vector<uint32_t> order(n);
   std::vector<char> seen(n, 0);
@@ -68,12 +73,10 @@ std::vector<uint32_t> output_order(const Particles& p) {
   return order;
 }
 
-}  // namespace
-
 void write_particles(const Particles& particles, const fs::path& file, ParticleFormat format,
                      bool compress) {
   const std::size_t n = particles.size();
-  const std::vector<uint32_t> order = output_order(particles);
+  const std::vector<uint32_t> order = id_order(particles);
 
   vtkNew<vtkFloatArray> xyz;
   xyz->SetNumberOfComponents(3);
@@ -163,7 +166,7 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
                   ": VTK could not write the particle file (disk full or "
                   "folder not writable?)");
   }
-  commit(tmp, file);
+  commit_file(tmp, file);
 }
 
 namespace {
@@ -274,7 +277,7 @@ void write_file_atomic(const fs::path& file, const std::string& text) {
       throw IoError(file.string() + ": cannot write (disk full or folder not writable?)");
     }
   }
-  commit(tmp, file);
+  commit_file(tmp, file);
 }
 
 void PvdCollection::add(double time, const std::string& relative) {

@@ -24,6 +24,10 @@ class IoError : public std::runtime_error {
 
 enum class ParticleFormat { Vtp, Vtu };
 
+// The permutation that puts particles in id order (new[i] = old[order[i]]) when their ids are
+// 0..n-1; the identity otherwise. Files hold particles in this order.
+std::vector<uint32_t> id_order(const Particles& particles);
+
 // file must end in .vtp or .vtu, matching format. Throws IoError.
 void write_particles(const Particles& particles, const std::filesystem::path& file,
                      ParticleFormat format, bool compress);
@@ -31,6 +35,14 @@ void write_particles(const Particles& particles, const std::filesystem::path& fi
 // Reads a .vtp or .vtu: points, and the arrays velocity, density, pressure, id where present
 // (other float arrays become registered fields). Throws IoError when the file cannot be read.
 Particles read_particles(const std::filesystem::path& file);
+
+// The hidden sibling of file that a writer fills first (unique to this process), and the rename
+// that puts it in place (removing the temporary and throwing IoError if that fails).
+std::filesystem::path temporary_for(const std::filesystem::path& file);
+void commit_file(const std::filesystem::path& tmp, const std::filesystem::path& file);
+
+// "000042.vtp": the name of frame k of a series.
+std::string frame_file_name(std::size_t k, const std::string& ext);
 
 // Writes text to file through a temporary name and a rename. Throws IoError.
 void write_file_atomic(const std::filesystem::path& file, const std::string& text);

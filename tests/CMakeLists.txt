@@ -16,7 +16,5 @@ endfunction()
 
 sph_test_folder(solver sph::solver)
 sph_test_folder(io sph::io ${VTK_LIBRARIES})
-if(TARGET sph::surface)
-  sph_test_folder(surface sph::surface sph::io ${VTK_LIBRARIES})
-endif()
+sph_test_folder(surface sph::surface sph::io ${VTK_LIBRARIES})
 sph_test_folder(e2e sph::io ${VTK_LIBRARIES})

@@ -11,6 +11,8 @@
 #include <sstream>
 #include <string>
 
+#include "io/surface_io.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -225,6 +227,60 @@ TEST_F(Cli, InfoReportsLimitsAndWarnsWhenDtExceedsOne) {
   EXPECT_EQ(run(kSph + " info " + seed() + " --set nope=1").status, 2);
 }
 
+TEST_F(Cli, SurfaceRunCheckAndResurfaceAgree) {
+  const fs::path out = dir_ / "out";
+  // --set surface.* turns the surface on, as a "surface" block in the case would.
+  const Result r = run(kSph + " run " + (kSource / "cases/dam_break.json").string() + " -o " +
+                       out.string() +
+                       " --quiet --set time.end=0.1 --set time.frame_interval=0.05"
+                       " --set surface.smoothing_iterations=5");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* f : {"surface.pvd", "surface/000000.vtp", "surface/000002.vtp", "view.py"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_NE(slurp(out / "case.json").find("\"smoothing_iterations\": 5"), std::string::npos);
+
+  const Result check = run(kSph + " check " + out.string());
+  EXPECT_EQ(check.status, 0) << check.out;
+  EXPECT_NE(check.out.find("all closed and manifold"), std::string::npos) << check.out;
+  EXPECT_TRUE(fs::exists(out / "check.csv"));
+
+  // `sph surface` on the written particle files rebuilds the same meshes, byte for byte.
+  const fs::path copy = dir_ / "copy";
+  fs::create_directories(copy);
+  for (const char* f : {"case.json", "particles.pvd"}) fs::copy_file(out / f, copy / f);
+  fs::copy(out / "particles", copy / "particles");
+  const Result again = run(kSph + " surface " + copy.string());
+  ASSERT_EQ(again.status, 0) << again.out;
+  for (const char* f : {"surface/000000.vtp", "surface/000001.vtp", "surface/000002.vtp"})
+    EXPECT_EQ(slurp(out / f), slurp(copy / f)) << f << " differs";
+
+  // Other settings give another surface; bad ones are rejected and change nothing.
+  const std::string before = slurp(copy / "surface/000002.vtp");
+  EXPECT_EQ(run(kSph + " surface " + copy.string() + " --set surface.iso=1.5").status, 2);
+  EXPECT_EQ(run(kSph + " surface " + copy.string() + " --set time.dt=1").status, 2);
+  EXPECT_EQ(slurp(copy / "surface/000002.vtp"), before);
+  ASSERT_EQ(run(kSph + " surface " + copy.string() + " --set surface.cell_size=1").status, 0);
+  EXPECT_NE(slurp(copy / "surface/000002.vtp"), before);
+}
+
+TEST_F(Cli, CheckFailsWithStatus1OnAnOpenMesh) {
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(run(kSph + " run " + seed() + " -o " + out.string() +
+                " --quiet --set time.end=0.05 --set time.frame_interval=0.05 --set surface.iso=0.5")
+                .status,
+            0);
+  ASSERT_EQ(run(kSph + " check " + out.string()).status, 0);
+  // Cut one triangle out of the last frame's mesh (connectivity: drop its last cell).
+  sph::SurfaceMesh mesh = sph::io::read_mesh(out / "surface/000001.vtp");
+  ASSERT_GT(mesh.triangles.size(), 10u);
+  mesh.triangles.pop_back();
+  sph::io::write_mesh(mesh, out / "surface/000001.vtp");
+  const Result r = run(kSph + " check " + out.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("OPEN"), std::string::npos) << r.out;
+  EXPECT_EQ(run(kSph + " check " + (dir_ / "nothing").string()).status, 4);
+}
+
 // What ParaView itself reads: the project's own code plays no part in this check.
 TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
   const fs::path tools = kSource.parent_path() / "shared" / "tools";
@@ -246,6 +302,45 @@ TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
   EXPECT_NE(rep.find("\"points\": 2000"), std::string::npos) << rep;
   for (const char* a : {"\"velocity\": 3", "\"density\": 1", "\"pressure\": 1", "\"id\": 1"})
     EXPECT_NE(rep.find(a), std::string::npos) << a << " in " << rep;
+}
+
+TEST_F(Cli, ParaViewFindsTheSurfaceClosed) {
+  const fs::path tools = kSource.parent_path() / "shared" / "tools";
+  if (!fs::exists(tools / "pvpython")) GTEST_SKIP() << "no " << tools << " beside the repo";
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(run(kSph + " run " + (kSource / "cases/dam_break.json").string() + " -o " +
+                out.string() + " --quiet --set time.end=0.15 --set time.frame_interval=0.15" +
+                " --set surface.iso=0.5").status, 0);
+  const fs::path js = dir_ / "pv.json";
+  const Result pv = run("bash " + (tools / "pvpython").string() + " " +
+                        (tools / "pvinspect.py").string() + " " + out.string() + " --json " +
+                        js.string());
+  ASSERT_EQ(pv.status, 0) << pv.out;
+  const std::string rep = slurp(js);
+  const std::size_t s = rep.find("\"surface.pvd\"");
+  ASSERT_NE(s, std::string::npos) << rep;
+  const std::string surf = rep.substr(s);
+  EXPECT_NE(surf.find("\"timesteps\": 2"), std::string::npos) << surf;
+  EXPECT_NE(surf.find("\"Normals\": 3"), std::string::npos) << surf;
+  // Both frames (first and last) closed and manifold as ParaView's own filters see them.
+  std::size_t pos = 0;
+  int frames = 0;
+  while ((pos = surf.find("\"boundary_edges\": ", pos)) != std::string::npos) {
+    EXPECT_EQ(surf.substr(pos + 18, 2), "0,") << surf;
+    pos += 18;
+    ++frames;
+  }
+  EXPECT_EQ(frames, 2) << surf;
+  EXPECT_EQ(surf.find("\"non_manifold_edges\": 1"), std::string::npos) << surf;
+  std::regex nm("\"non_manifold_edges\": ([0-9]+)");
+  for (auto it = std::sregex_iterator(surf.begin(), surf.end(), nm); it != std::sregex_iterator(); ++it)
+    EXPECT_EQ((*it)[1].str(), "0") << surf;
+  // view.py opens the whole output in ParaView and renders it.
+  const fs::path png = dir_ / "view.png";
+  const Result view = run("SPH_VIEW_SCREENSHOT=" + png.string() + " bash " +
+                          (tools / "pvpython").string() + " " + (out / "view.py").string());
+  EXPECT_EQ(view.status, 0) << view.out;
+  EXPECT_GT(fs::exists(png) ? fs::file_size(png) : 0, 10000u) << view.out;
 }
 
 }  // namespace

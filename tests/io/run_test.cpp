@@ -128,7 +128,7 @@ TEST(Run, WritesTheOutputFolder) {
   ASSERT_EQ(times.size(), 7u);  // 0, 0.05, ..., 0.3
 
   EXPECT_EQ(entries(out),
-            (std::set<std::string>{"case.json", "log.txt", "particles", "particles.pvd"}));
+            (std::set<std::string>{"case.json", "log.txt", "particles", "particles.pvd", "view.py"}));
   std::set<std::string> frames;
   for (std::size_t k = 0; k < times.size(); ++k) frames.insert(frame_file(k, "vtp").substr(10));
   EXPECT_EQ(entries(out / "particles"), frames) << "one file per frame, nothing else";

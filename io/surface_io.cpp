@@ -1,0 +1,245 @@
+#include "io/surface_io.h"
+
+#include <unistd.h>
+#include <vtkCellArray.h>
+#include <vtkCellArrayIterator.h>
+#include <vtkCellType.h>
+#include <vtkErrorCode.h>
+#include <vtkFloatArray.h>
+#include <vtkIdTypeArray.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPointSet.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkXMLPolyDataReader.h>
+#include <vtkXMLPolyDataWriter.h>
+#include <vtkXMLUnstructuredGridReader.h>
+#include <vtkXMLUnstructuredGridWriter.h>
+
+#include <bit>
+#include <charconv>
+#include <cstring>
+#include <limits>
+#include <string>
+
+namespace sph::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+vtkSmartPointer<vtkFloatArray> float3(const std::vector<Vec3>& v, const char* name) {
+  auto a = vtkSmartPointer<vtkFloatArray>::New();
+  a->SetNumberOfComponents(3);
+  a->SetNumberOfTuples(vtkIdType(v.size()));
+  if (!v.empty()) std::memcpy(a->GetPointer(0), v.data(), v.size() * sizeof(Vec3));
+  if (name) a->SetName(name);
+  return a;
+}
+
+void write_vtk(const SurfaceMesh& m, const fs::path& file, bool vtu, bool compress) {
+  static_assert(sizeof(Vec3) == 3 * sizeof(float));
+  vtkNew<vtkPoints> points;
+  points->SetData(float3(m.vertices, nullptr));
+  const std::size_t n = m.triangles.size();
+  vtkNew<vtkIdTypeArray> offsets, connectivity;
+  offsets->SetNumberOfTuples(vtkIdType(n + 1));
+  connectivity->SetNumberOfTuples(vtkIdType(3 * n));
+  for (std::size_t t = 0; t <= n; ++t) offsets->SetValue(vtkIdType(t), vtkIdType(3 * t));
+  for (std::size_t t = 0; t < n; ++t)
+    for (int k = 0; k < 3; ++k) connectivity->SetValue(vtkIdType(3 * t + k), m.triangles[t][k]);
+  vtkNew<vtkCellArray> cells;
+  cells->SetData(offsets, connectivity);
+
+  vtkSmartPointer<vtkPointSet> data;
+  if (vtu) {
+    auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
+    grid->SetPoints(points);
+    grid->SetCells(VTK_TRIANGLE, cells);
+    data = grid;
+  } else {
+    auto poly = vtkSmartPointer<vtkPolyData>::New();
+    poly->SetPoints(points);
+    poly->SetPolys(cells);
+    data = poly;
+  }
+  if (m.normals.size() == m.vertices.size() && !m.vertices.empty())
+    data->GetPointData()->SetNormals(float3(m.normals, "Normals"));
+
+  const fs::path tmp = temporary_for(file);
+  auto configure = [&](auto* w) {
+    w->SetFileName(tmp.c_str());
+    w->SetInputData(data);
+    w->SetDataModeToAppended();
+    w->EncodeAppendedDataOff();  // raw binary, not base64
+    w->SetHeaderTypeToUInt64();  // blocks over 4 GiB stay readable
+    if (compress)
+      w->SetCompressorTypeToZLib();
+    else
+      w->SetCompressorTypeToNone();
+    return w->Write() == 1 && w->GetErrorCode() == vtkErrorCode::NoError;
+  };
+  bool ok;
+  if (vtu) {
+    vtkNew<vtkXMLUnstructuredGridWriter> w;
+    ok = configure(w.Get());
+  } else {
+    vtkNew<vtkXMLPolyDataWriter> w;
+    ok = configure(w.Get());
+  }
+  if (!ok) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw IoError(file.string() +
+                  ": VTK could not write the surface (disk full or folder not "
+                  "writable?)");
+  }
+  commit_file(tmp, file);
+}
+
+template <class T>
+void put(std::string& out, T v) {
+  static_assert(std::endian::native == std::endian::little, "PLY is written little-endian");
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  out.append(b, sizeof(T));
+}
+
+std::string ply(const SurfaceMesh& m) {
+  const bool normals = m.normals.size() == m.vertices.size();
+  std::string s = "ply\nformat binary_little_endian 1.0\ncomment sph surface\nelement vertex " +
+                  std::to_string(m.vertices.size()) +
+                  "\nproperty float x\nproperty float y\nproperty float z\n";
+  if (normals) s += "property float nx\nproperty float ny\nproperty float nz\n";
+  s += "element face " + std::to_string(m.triangles.size()) +
+       "\nproperty list uchar int vertex_indices\nend_header\n";
+  s.reserve(s.size() + m.vertices.size() * (normals ? 24 : 12) + m.triangles.size() * 13);
+  for (std::size_t i = 0; i < m.vertices.size(); ++i) {
+    for (int a = 0; a < 3; ++a) put(s, m.vertices[i][a]);
+    if (normals)
+      for (int a = 0; a < 3; ++a) put(s, m.normals[i][a]);
+  }
+  for (const auto& t : m.triangles) {
+    put(s, uint8_t(3));
+    for (int32_t v : t) put(s, v);
+  }
+  return s;
+}
+
+std::string obj(const SurfaceMesh& m) {
+  const bool normals = m.normals.size() == m.vertices.size();
+  std::string s = "# sph surface: " + std::to_string(m.vertices.size()) + " vertices, " +
+                  std::to_string(m.triangles.size()) + " triangles\n";
+  char buf[32];
+  auto num = [&](auto x) {  // shortest text that reads back to the same value
+    const auto end = std::to_chars(buf, buf + sizeof buf, x).ptr;
+    s.append(buf, end);
+  };
+  for (const char* tag : {"v", "vn"}) {
+    if (tag[1] && !normals) break;
+    const std::vector<Vec3>& v = tag[1] ? m.normals : m.vertices;
+    for (const Vec3& p : v) {
+      s += tag;
+      for (int a = 0; a < 3; ++a) s += ' ', num(p[a]);
+      s += '\n';
+    }
+  }
+  for (const auto& t : m.triangles) {
+    s += 'f';
+    for (int32_t v : t) {
+      s += ' ', num(v + 1);  // OBJ counts from 1
+      if (normals) s += "//", num(v + 1);
+    }
+    s += '\n';
+  }
+  return s;
+}
+
+}  // namespace
+
+void write_mesh(const SurfaceMesh& mesh, const fs::path& file, bool compress) {
+  const std::string ext = file.extension().string();
+  if (ext == ".vtp" || ext == ".vtu")
+    write_vtk(mesh, file, ext == ".vtu", compress);
+  else if (ext == ".ply")
+    write_file_atomic(file, ply(mesh));
+  else if (ext == ".obj")
+    write_file_atomic(file, obj(mesh));
+  else
+    throw IoError(file.string() + ": unknown surface file type '" + ext +
+                  "': allowed .vtp, .vtu, .ply, .obj");
+}
+
+SurfaceMesh read_mesh(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw IoError(file.string() + ": no such surface file");
+  const std::string ext = file.extension().string();
+  vtkSmartPointer<vtkPointSet> data;
+  vtkCellArray* cells = nullptr;
+  auto read = [&](auto* r, const char* what) {
+    if (!r->CanReadFile(file.c_str()))
+      throw IoError(file.string() + ": not a VTK XML " + what + " file");
+    r->SetFileName(file.c_str());
+    r->Update();
+    if (r->GetErrorCode() != vtkErrorCode::NoError)
+      throw IoError(file.string() + ": VTK could not read it (truncated?)");
+  };
+  if (ext == ".vtp") {
+    vtkNew<vtkXMLPolyDataReader> r;
+    read(r.Get(), "PolyData");
+    vtkPolyData* poly = r->GetOutput();
+    if (poly->GetNumberOfVerts() + poly->GetNumberOfLines() + poly->GetNumberOfStrips() > 0)
+      throw IoError(file.string() + ": holds cells other than polygons: not a surface");
+    data = poly;
+    cells = poly->GetPolys();
+  } else if (ext == ".vtu") {
+    vtkNew<vtkXMLUnstructuredGridReader> r;
+    read(r.Get(), "UnstructuredGrid");
+    vtkUnstructuredGrid* grid = r->GetOutput();
+    for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c)
+      if (grid->GetCellType(c) != VTK_TRIANGLE)
+        throw IoError(file.string() + ": cell " + std::to_string(c) + " is not a triangle");
+    data = grid;
+    cells = grid->GetCells();
+  } else {
+    throw IoError(file.string() + ": unknown surface file type '" + ext +
+                  "': readable are .vtp, .vtu");
+  }
+
+  SurfaceMesh m;
+  const vtkIdType n = data->GetNumberOfPoints();
+  if (n > std::numeric_limits<int32_t>::max())
+    throw IoError(file.string() + ": more than 2^31 vertices");
+  m.vertices.resize(std::size_t(n));
+  for (vtkIdType i = 0; i < n; ++i) {
+    double x[3];
+    data->GetPoint(i, x);
+    m.vertices[std::size_t(i)] = {float(x[0]), float(x[1]), float(x[2])};
+  }
+  if (cells) {
+    auto it = vtk::TakeSmartPointer(cells->NewIterator());
+    for (it->GoToFirstCell(); !it->IsDoneWithTraversal(); it->GoToNextCell()) {
+      vtkIdType k;
+      const vtkIdType* p;
+      it->GetCurrentCell(k, p);
+      if (k != 3)
+        throw IoError(file.string() + ": cell " + std::to_string(it->GetCurrentCellId()) + " has " +
+                      std::to_string(k) + " points, not 3");
+      m.triangles.push_back({int32_t(p[0]), int32_t(p[1]), int32_t(p[2])});
+    }
+  }
+  vtkDataArray* normals = data->GetPointData()->GetArray("Normals");
+  if (normals && normals->GetNumberOfComponents() == 3 && normals->GetNumberOfTuples() == n) {
+    m.normals.resize(std::size_t(n));
+    for (vtkIdType i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) m.normals[std::size_t(i)][a] = float(normals->GetComponent(i, a));
+  } else {
+    compute_vertex_normals(m);
+  }
+  return m;
+}
+
+}  // namespace sph::io

@@ -1,0 +1,334 @@
+#include "io/surface_run.h"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+#include <type_traits>
+
+#include "io/surface_io.h"
+#include "io/vtk_io.h"
+
+namespace sph::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string fixed(double x, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << x;
+  return s.str();
+}
+
+// The shortest text that reads back to the same value: 0.35 for 0.35f, not 0.3499999940395355.
+template <class T>
+std::string shortest(T x) {
+  char buf[32];
+  return std::string(buf, std::to_chars(buf, buf + sizeof buf, x).ptr);
+}
+
+// For people: 0.15, not the 0.15000000000000002 a .pvd may hold.
+std::string time_text(double t) {
+  std::ostringstream s;
+  s << std::setprecision(6) << t;
+  return s.str();
+}
+
+// The attributes of one XML start tag's text (after the tag name), entities decoded.
+std::map<std::string, std::string> attributes(const std::string& tag) {
+  std::map<std::string, std::string> out;
+  std::size_t i = 0;
+  while (true) {
+    const std::size_t eq = tag.find('=', i);
+    if (eq == std::string::npos) break;
+    std::size_t b = eq;
+    while (b > i && std::isspace(static_cast<unsigned char>(tag[b - 1]))) --b;
+    std::size_t a = b;
+    while (a > i && !std::isspace(static_cast<unsigned char>(tag[a - 1]))) --a;
+    std::size_t q = tag.find_first_not_of(" \t\r\n", eq + 1);
+    if (q == std::string::npos || (tag[q] != '"' && tag[q] != '\'')) break;
+    const std::size_t e = tag.find(tag[q], q + 1);
+    if (e == std::string::npos) break;
+    std::string v = tag.substr(q + 1, e - q - 1), d;
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      static const std::pair<const char*, char> entities[] = {
+          {"&amp;", '&'}, {"&lt;", '<'}, {"&gt;", '>'}, {"&quot;", '"'}, {"&apos;", '\''}};
+      bool done = false;
+      for (const auto& [name, c] : entities)
+        if (v.compare(k, std::strlen(name), name) == 0) {
+          d += c, k += std::strlen(name) - 1, done = true;
+          break;
+        }
+      if (!done) d += v[k];
+    }
+    out[tag.substr(a, b - a)] = d;
+    i = e + 1;
+  }
+  return out;
+}
+
+struct Inputs {
+  Case c;
+  std::vector<PvdEntry> frames;
+};
+
+Inputs read_inputs(const fs::path& out) {
+  std::error_code ec;
+  if (!fs::is_regular_file(out / "case.json", ec))
+    throw IoError((out / "case.json").string() + ": no such file (is " + out.string() +
+                  " the output folder of `sph run`?)");
+  return {load_case(out / "case.json"), read_pvd(out / "particles.pvd")};
+}
+
+}  // namespace
+
+namespace {
+void require_surface_keys(const std::vector<std::string>& overrides) {
+  for (const std::string& o : overrides)
+    if (o.rfind("surface.", 0) != 0)
+      throw CaseError("--set " + o +
+                      ": expected surface.key=value, e.g. surface.iso=0.45 (only "
+                      "the surface can change after the run)");
+}
+}  // namespace
+
+void apply_surface_overrides(const std::vector<std::string>& overrides, SurfaceDef& def,
+                             SurfaceOutputDef& output) {
+  require_surface_keys(overrides);
+  Case base;
+  base.surface_enabled = true;
+  base.surface = def;
+  base.surface_output = output;
+  const Case c = parse_case(resolved_json(base), "--set", overrides);
+  def = c.surface;
+  output = c.surface_output;
+}
+
+Case surface_settings(const fs::path& out, const std::vector<std::string>& overrides) {
+  require_surface_keys(overrides);
+  std::error_code ec;
+  if (!fs::is_regular_file(out / "case.json", ec))
+    throw IoError((out / "case.json").string() + ": no such file (is " + out.string() +
+                  " the output folder of `sph run`?)");
+  return load_case(out / "case.json", overrides);
+}
+
+std::string write_surface_frame(const SurfaceMesh& mesh, const fs::path& out, std::size_t k,
+                                const SurfaceOutputDef& output) {
+  const std::string rel = "surface/" + frame_file_name(k, output.format);
+  write_mesh(mesh, out / rel, output.compress);
+  if (output.extra_format != "none")
+    write_mesh(mesh, out / ("surface/" + frame_file_name(k, output.extra_format)), output.compress);
+  return rel;
+}
+
+std::vector<PvdEntry> read_pvd(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw IoError(file.string() + ": cannot open the collection (does it exist?)");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  if (text.find("<Collection") == std::string::npos)
+    throw IoError(file.string() + ": not a ParaView collection (no <Collection> element)");
+  std::vector<PvdEntry> entries;
+  for (std::size_t at = text.find("<DataSet"); at != std::string::npos;
+       at = text.find("<DataSet", at + 1)) {
+    const std::size_t end = text.find('>', at);
+    if (end == std::string::npos) throw IoError(file.string() + ": truncated DataSet element");
+    auto attr = attributes(text.substr(at + 8, end - at - 8));
+    const std::string where = file.string() + ": DataSet " + std::to_string(entries.size());
+    PvdEntry e;
+    const std::string& t = attr["timestep"];
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), e.time);
+    if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size())
+      throw IoError(where + " has no valid timestep (\"" + t + "\")");
+    e.file = attr["file"];
+    if (e.file.empty()) throw IoError(where + " has no file");
+    entries.push_back(e);
+  }
+  return entries;
+}
+
+std::vector<float> particle_volumes(const Particles& p, const SceneDef& scene,
+                                    const SurfaceDef& def) {
+  const float m = scene.fluid.particle_mass, rho0 = scene.fluid.rest_density;
+  if (def.volume != "density") return {m / rho0};
+  std::vector<float> v(p.size());
+  for (std::size_t j = 0; j < p.size(); ++j) v[j] = m / (p.density[j] > 0 ? p.density[j] : rho0);
+  return v;
+}
+
+SurfaceMesh surface_of(const Particles& p, const SceneDef& scene, const SurfaceDef& def,
+                       int threads, SurfaceTimes* times) {
+  const std::vector<float> v = particle_volumes(p, scene, def);
+  return reconstruct_surface(p.position, v, scene.particles.spacing, def, threads, times);
+}
+
+SurfaceRunReport surface_series(const fs::path& out, const SurfaceDef& def, int threads,
+                                std::ostream* log, const SurfaceOutputDef& output) {
+  const auto t_start = Clock::now();
+  try {
+    validate(def);
+  } catch (const std::invalid_argument& e) {
+    throw CaseError(e.what());
+  }
+  if (output.format != "vtp" && output.format != "vtu")
+    throw CaseError("surface.format = \"" + output.format + "\": use \"vtp\" or \"vtu\"");
+  if (output.extra_format != "none" && output.extra_format != "ply" && output.extra_format != "obj")
+    throw CaseError("surface.extra_format = \"" + output.extra_format +
+                    "\": use \"none\", \"ply\" or \"obj\"");
+  const Inputs in = read_inputs(out);
+  const SceneDef& scene = in.c.scene;
+
+  std::error_code ec;
+  fs::create_directories(out / "surface", ec);
+  if (ec) throw IoError((out / "surface").string() + ": cannot create: " + ec.message());
+  std::ofstream log_file(out / "log.txt", std::ios::app);
+  auto say = [&](const std::string& s) {
+    if (log) *log << s << "\n" << std::flush;
+    if (log_file) log_file << s << "\n" << std::flush;
+  };
+  say("surface: " + std::to_string(in.frames.size()) + " frame(s) of " + out.string() + ", cell " +
+      shortest(def.cell_size) + " s, kernel " + shortest(def.kernel_radius) + " s, iso " +
+      shortest(def.iso) + ", " + std::to_string(def.smoothing_iterations) + " smoothing passes, " +
+      std::to_string(threads) + " thread(s)");
+
+  SurfaceRunReport rep;
+  PvdCollection pvd(out / "surface.pvd");
+  for (std::size_t k = 0; k < in.frames.size(); ++k) {
+    const PvdEntry& f = in.frames[k];
+    auto t0 = Clock::now();
+    const Particles p = read_particles(out / f.file);
+    rep.read_seconds += since(t0);
+    SurfaceTimes st;
+    SurfaceMesh mesh;
+    try {
+      mesh = surface_of(p, scene, def, threads, &st);
+    } catch (const std::length_error& e) {
+      throw CaseError(out.string() + ": frame " + std::to_string(k) + " (t = " + time_text(f.time) +
+                      " s): " + e.what() + "; allowed: a larger surface.cell_size");
+    }
+    t0 = Clock::now();
+    pvd.add(f.time, write_surface_frame(mesh, out, k, output));
+    pvd.write();
+    rep.write_seconds += since(t0);
+    ++rep.frames;
+    rep.triangles += mesh.triangles.size();
+    rep.times.splat += st.splat, rep.times.extract += st.extract, rep.times.smooth += st.smooth;
+    say("frame " + std::to_string(k) + " t = " + time_text(f.time) +
+        " s: " + std::to_string(p.size()) + " particles -> " +
+        std::to_string(mesh.triangles.size()) + " triangles (splat " + fixed(st.splat, 3) +
+        " s, extract " + fixed(st.extract, 3) + " s, smooth " + fixed(st.smooth, 3) + " s)");
+  }
+  if (rep.frames == 0) pvd.write();  // an empty series is still a collection ParaView opens
+  rep.wall_seconds = since(t_start);
+  say("surface done: " + std::to_string(rep.frames) + " frame(s), " +
+      std::to_string(rep.triangles) + " triangles in " + fixed(rep.wall_seconds, 2) + " s (splat " +
+      fixed(rep.times.splat, 2) + " s, extract " + fixed(rep.times.extract, 2) + " s, smooth " +
+      fixed(rep.times.smooth, 2) + " s, read " + fixed(rep.read_seconds, 2) + " s, write " +
+      fixed(rep.write_seconds, 2) + " s) -> " + (out / "surface.pvd").string());
+  return rep;
+}
+
+bool CheckReport::closed_and_manifold() const {
+  return std::all_of(frames.begin(), frames.end(), [](const CheckFrame& f) {
+    return f.certificate.closed() && f.certificate.manifold();
+  });
+}
+
+bool CheckReport::watertight() const {
+  return std::all_of(frames.begin(), frames.end(),
+                     [](const CheckFrame& f) { return f.certificate.watertight(); });
+}
+
+CheckReport check_series(const fs::path& out, std::ostream& console) {
+  const std::vector<PvdEntry> surfaces = read_pvd(out / "surface.pvd");
+
+  // The reference volume of each frame: N m / rho0 of the particle frame at the same time.
+  double particle_volume = std::nan("");
+  std::vector<PvdEntry> particles;
+  try {
+    const Inputs in = read_inputs(out);
+    particle_volume = double(in.c.scene.fluid.particle_mass) / in.c.scene.fluid.rest_density;
+    particles = in.frames;
+  } catch (const std::exception& e) {
+    console << "no reference volumes: " << e.what() << "\n";
+  }
+  auto reference = [&](double t) {
+    for (const PvdEntry& p : particles)
+      if (std::abs(p.time - t) <= 1e-9 * std::max(1.0, std::abs(t)))
+        return particle_volume * double(read_particles(out / p.file).size());
+    return std::nan("");
+  };
+
+  CheckReport rep;
+  std::ostringstream csv;
+  csv << "frame,time,file,vertices,triangles,components,closed,manifold,oriented,outward,"
+         "self_intersections,border_edges,nonmanifold_edges,nonmanifold_vertices,volume,"
+         "reference_volume,volume_error\n";
+  csv << std::setprecision(10);
+  for (std::size_t k = 0; k < surfaces.size(); ++k) {
+    const PvdEntry& s = surfaces[k];
+    const MeshCertificate c = certify_mesh(read_mesh(out / s.file), reference(s.time));
+    rep.frames.push_back({s.time, s.file, c});
+
+    std::ostringstream line;
+    line << "frame " << k << " t = " << time_text(s.time) << " s: " << c.triangles << " triangles, "
+         << c.components << (c.components == 1 ? " component, " : " components, ")
+         << (c.closed() ? "closed" : "OPEN (" + std::to_string(c.border_edges) + " border edges)")
+         << ", "
+         << (c.manifold() ? "manifold"
+                          : "NON-MANIFOLD (" + std::to_string(c.nonmanifold_edges) + " edges, " +
+                                std::to_string(c.nonmanifold_vertices) + " vertices)")
+         << ", " << (c.outward && c.oriented() ? "outward" : "NOT OUTWARD") << ", "
+         << c.self_intersections << " self-intersections";
+    if (std::isfinite(c.volume)) {
+      line << ", volume " << std::scientific << std::setprecision(4) << c.volume << " m^3";
+      if (std::isfinite(c.volume_error))
+        line << " (" << std::showpos << std::fixed << std::setprecision(2) << 100 * c.volume_error
+             << "%" << std::noshowpos << " vs particles)";
+    }
+    line << (c.watertight() ? "  ok" : "  FAIL");
+    console << line.str() << "\n";
+
+    auto flag = [](bool b) { return b ? "1" : "0"; };
+    csv << k << "," << shortest(s.time) << "," << s.file << "," << c.vertices << "," << c.triangles
+        << "," << c.components << "," << flag(c.closed()) << "," << flag(c.manifold()) << ","
+        << flag(c.oriented()) << "," << flag(c.outward) << "," << c.self_intersections << ","
+        << c.border_edges << "," << c.nonmanifold_edges << "," << c.nonmanifold_vertices << ","
+        << c.volume << "," << c.reference_volume << "," << c.volume_error << "\n";
+  }
+  write_file_atomic(out / "check.csv", csv.str());
+
+  std::size_t bad = 0, leaky = 0;
+  double worst = 0;
+  for (const CheckFrame& f : rep.frames) {
+    bad += !f.certificate.watertight();
+    leaky += !(f.certificate.closed() && f.certificate.manifold());
+    if (std::isfinite(f.certificate.volume_error))
+      worst = std::max(worst, std::abs(f.certificate.volume_error));
+  }
+  console << "check: " << rep.frames.size() << " frame(s); "
+          << (leaky ? std::to_string(leaky) + " not closed and manifold"
+                    : "all closed and manifold")
+          << "; " << (bad ? std::to_string(bad) + " not watertight" : "all watertight")
+          << "; largest volume error " << fixed(100 * worst, 2) << "% -> "
+          << (out / "check.csv").string() << "\n";
+  return rep;
+}
+
+}  // namespace sph::io

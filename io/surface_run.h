@@ -1,0 +1,92 @@
+// The library behind `sph surface OUT` and `sph check OUT`: the surfaces of a written particle
+// series, and their certification. Same code for the command line, tests and benchmarks.
+//
+// OUT/case.json            read: particle spacing, mass and rest density
+// OUT/particles.pvd        read: the frames and their times
+// OUT/surface.pvd          written by surface_series, one DataSet per frame, same times
+// OUT/surface/NNNNNN.vtp   (or .vtu; optionally also .ply or .obj) frame NNNNNN of particles.pvd
+// OUT/check.csv            written by check_series, one row per surface frame
+// OUT/log.txt              surface_series appends what it printed
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "io/case.h"
+#include "solver/particles.h"
+#include "surface/certify.h"
+#include "surface/reconstruct.h"
+
+namespace sph::io {
+
+// Applies "surface.key=value" overrides (keys: the surface.* keys of the case file, e.g.
+// surface.iso=0.45, surface.extra_format=ply) to def and output, through the case loader's
+// checks. Throws CaseError naming the key, the value and what is allowed.
+void apply_surface_overrides(const std::vector<std::string>& overrides, SurfaceDef& def,
+                             SurfaceOutputDef& output);
+
+// One DataSet of a ParaView .pvd collection. file is relative to the .pvd's folder.
+struct PvdEntry {
+  double time = 0;  // s
+  std::string file;
+};
+// The DataSet entries in file order. Throws IoError when missing or malformed.
+std::vector<PvdEntry> read_pvd(const std::filesystem::path& file);
+
+// V_j for the field, m^3: m / rho0 for every particle (def.volume "rest"), or m / rho_j with
+// the particles' densities ("density"; m / rho0 where a density is not positive).
+std::vector<float> particle_volumes(const Particles& p, const SceneDef& scene,
+                                    const SurfaceDef& def);
+
+// The surface of one frame of the scene's fluid (spacing, mass and rest density from scene).
+SurfaceMesh surface_of(const Particles& p, const SceneDef& scene, const SurfaceDef& def,
+                       int threads, SurfaceTimes* times = nullptr);
+
+struct SurfaceRunReport {
+  std::size_t frames = 0;
+  std::size_t triangles = 0;  // over all frames
+  SurfaceTimes times;         // summed over frames, s
+  double read_seconds = 0, write_seconds = 0, wall_seconds = 0;
+};
+
+// Surfaces every frame of OUT/particles.pvd into OUT/surface/ and OUT/surface.pvd (rewritten
+// after each frame, so an interrupted run leaves a readable series). Nothing is written before
+// the inputs and def are checked. log: progress lines (also appended to OUT/log.txt); may be
+// null. Throws CaseError (bad def, bad case.json, a grid too large for cell_size) and IoError.
+SurfaceRunReport surface_series(const std::filesystem::path& out, const SurfaceDef& def,
+                                int threads, std::ostream* log,
+                                const SurfaceOutputDef& output = {});
+
+// The surface settings for `sph surface OUT --set surface.key=value...`: those of OUT/case.json
+// (the defaults where it has no surface block) with the overrides applied. Throws CaseError
+// (also for an override outside surface.*) and IoError when OUT/case.json is missing.
+Case surface_settings(const std::filesystem::path& out, const std::vector<std::string>& overrides);
+
+// Writes frame k of a surface series: OUT/surface/NNNNNN.<format> (and the extra format), and
+// returns the first's path relative to OUT, for the .pvd.
+std::string write_surface_frame(const SurfaceMesh& mesh, const std::filesystem::path& out,
+                                std::size_t k, const SurfaceOutputDef& output);
+
+struct CheckFrame {
+  double time = 0;   // s
+  std::string file;  // relative to OUT
+  MeshCertificate certificate;
+};
+
+struct CheckReport {
+  std::vector<CheckFrame> frames;
+  // What `sph check` exits on: every frame closed and manifold.
+  bool closed_and_manifold() const;
+  // Every frame also consistently outward oriented and free of self-intersections.
+  bool watertight() const;
+};
+
+// Certifies every frame of OUT/surface.pvd against the particles' volume N m / rho0 of the
+// particle frame at the same time (when OUT/case.json and OUT/particles.pvd allow; otherwise
+// no volume error is given). Prints one line per frame and a summary to console, writes
+// OUT/check.csv. Throws IoError when there is no readable surface series.
+CheckReport check_series(const std::filesystem::path& out, std::ostream& console);
+
+}  // namespace sph::io

@@ -1,0 +1,146 @@
+#include "io/surface_io.h"
+
+#include <gtest/gtest.h>
+#include <vtkFloatArray.h>
+#include <vtkNew.h>
+#include <vtkObject.h>
+#include <vtkPointData.h>
+#include <vtkPolyData.h>
+#include <vtkXMLPolyDataReader.h>
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "shapes.h"
+#include "surface/reconstruct.h"
+
+namespace sph {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("sph_surface_io_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+SurfaceMesh blob() {
+  const float s = 0.05f, vol = s * s * s;
+  return reconstruct_surface(test::lattice_ball({0.1f, 0.2f, 0.3f}, 4 * s, s), std::span(&vol, 1),
+                             s, {}, 1);
+}
+
+void expect_same(const SurfaceMesh& a, const SurfaceMesh& b) {
+  ASSERT_EQ(a.vertices.size(), b.vertices.size());
+  EXPECT_TRUE(a.vertices == b.vertices);
+  EXPECT_TRUE(a.normals == b.normals);
+  EXPECT_TRUE(a.triangles == b.triangles);
+}
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+TEST(SurfaceIo, VtpAndVtuRoundTripExactly) {
+  const fs::path d = fresh_dir("roundtrip");
+  const SurfaceMesh m = blob();
+  ASSERT_GT(m.triangles.size(), 100u);
+  for (const char* name : {"a.vtp", "b.vtu"})
+    for (bool compress : {true, false}) {
+      io::write_mesh(m, d / name, compress);
+      expect_same(io::read_mesh(d / name), m);
+    }
+  // Only the finished files: no temporary left behind.
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(d)) {
+    ++files;
+    EXPECT_NE(e.path().filename().string()[0], '.');
+  }
+  EXPECT_EQ(files, 2u);
+}
+
+TEST(SurfaceIo, VtkReadsTheTrianglesAndNormals) {
+  const fs::path d = fresh_dir("vtk");
+  const SurfaceMesh m = blob();
+  io::write_mesh(m, d / "m.vtp");
+  vtkNew<vtkXMLPolyDataReader> r;
+  r->SetFileName((d / "m.vtp").c_str());
+  r->Update();
+  vtkPolyData* p = r->GetOutput();
+  EXPECT_EQ(p->GetNumberOfPoints(), vtkIdType(m.vertices.size()));
+  EXPECT_EQ(p->GetNumberOfPolys(), vtkIdType(m.triangles.size()));
+  auto* n = vtkFloatArray::SafeDownCast(p->GetPointData()->GetNormals());
+  ASSERT_NE(n, nullptr);
+  EXPECT_STREQ(n->GetName(), "Normals");
+  for (std::size_t i = 0; i < m.normals.size(); ++i)
+    for (int a = 0; a < 3; ++a) ASSERT_EQ(n->GetValue(vtkIdType(3 * i + a)), m.normals[i][a]);
+}
+
+TEST(SurfaceIo, EmptyMeshRoundTrips) {
+  const fs::path d = fresh_dir("empty");
+  io::write_mesh(SurfaceMesh{}, d / "e.vtp");
+  const SurfaceMesh e = io::read_mesh(d / "e.vtp");
+  EXPECT_TRUE(e.vertices.empty());
+  EXPECT_TRUE(e.triangles.empty());
+}
+
+TEST(SurfaceIo, PlyAndObjHoldEveryVertexAndTriangle) {
+  const fs::path d = fresh_dir("export");
+  const SurfaceMesh m = blob();
+  io::write_mesh(m, d / "m.ply");
+  io::write_mesh(m, d / "m.obj");
+
+  const std::string ply = slurp(d / "m.ply");
+  const std::size_t header = ply.find("end_header\n") + 11;
+  EXPECT_NE(ply.find("element vertex " + std::to_string(m.vertices.size()) + "\n"),
+            std::string::npos);
+  EXPECT_NE(ply.find("element face " + std::to_string(m.triangles.size()) + "\n"),
+            std::string::npos);
+  EXPECT_EQ(ply.size(), header + m.vertices.size() * 24 + m.triangles.size() * 13);
+  float x0;
+  std::memcpy(&x0, ply.data() + header, 4);
+  EXPECT_EQ(x0, m.vertices[0].x);
+
+  std::istringstream obj(slurp(d / "m.obj"));
+  std::size_t v = 0, vn = 0, f = 0;
+  std::string line, first_face;
+  while (std::getline(obj, line)) {
+    if (line.rfind("v ", 0) == 0) ++v;
+    if (line.rfind("vn ", 0) == 0) ++vn;
+    if (line.rfind("f ", 0) == 0 && f++ == 0) first_face = line;
+  }
+  EXPECT_EQ(v, m.vertices.size());
+  EXPECT_EQ(vn, m.vertices.size());
+  EXPECT_EQ(f, m.triangles.size());
+  const auto& t = m.triangles[0];
+  EXPECT_EQ(first_face, "f " + std::to_string(t[0] + 1) + "//" + std::to_string(t[0] + 1) + " " +
+                            std::to_string(t[1] + 1) + "//" + std::to_string(t[1] + 1) + " " +
+                            std::to_string(t[2] + 1) + "//" + std::to_string(t[2] + 1));
+}
+
+TEST(SurfaceIo, BadFilesAreIoErrors) {
+  const fs::path d = fresh_dir("bad");
+  EXPECT_THROW(io::write_mesh(blob(), d / "m.stl"), io::IoError);
+  EXPECT_THROW(io::read_mesh(d / "missing.vtp"), io::IoError);
+  // VTK reports the failure on stderr too: not wanted in the test log.
+  const int shown = vtkObject::GetGlobalWarningDisplay();
+  vtkObject::GlobalWarningDisplayOff();
+  EXPECT_THROW(io::write_mesh(blob(), d / "no" / "such" / "folder.vtp"), io::IoError);
+  vtkObject::SetGlobalWarningDisplay(shown);
+  { std::ofstream(d / "junk.vtp") << "not xml"; }
+  EXPECT_THROW(io::read_mesh(d / "junk.vtp"), io::IoError);
+  // A particle file is points with vertex cells, not a surface.
+  Particles p;
+  p.add({0, 0, 0}, {});
+  io::write_particles(p, d / "p.vtp", io::ParticleFormat::Vtp, true);
+  EXPECT_THROW(io::read_mesh(d / "p.vtp"), io::IoError);
+}
+
+}  // namespace
+}  // namespace sph
