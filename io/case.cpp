@@ -92,6 +92,7 @@ void describe(V& v, Case& c) {
   v.vec3("gravity", s.gravity, "m/s^2", Range{-1e5, 1e5}, "gravitational acceleration (y is up)");
   v.number("walls.damping", s.wall_damping, "1", Range{0, 1},
            "fraction of the normal speed a wall reflects");
+  v.boolean("walls.density", s.wall_density, "count walls as fluid at rho0 in the density sum");
   v.number("time.dt", s.time.dt, "s", open_lo(0, 1e3), "fixed time step");
   v.number("time.end", s.time.end, "s", Range{0, 1e7}, "simulated end time");
   v.number("time.frame_interval", s.time.frame_interval, "s", open_lo(0, 1e7),

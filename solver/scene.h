@@ -59,6 +59,11 @@ struct SceneDef {
   Vec3 gravity{0.0f, -9.81f, 0.0f};
   // Fraction of the normal velocity a wall gives back when it reflects a particle, 0..1. Seed: 0.8.
   float wall_damping = 0.8f;
+  // Count each wall as fluid at rest density in the density sum (a wall weight function, Harada
+  // et al. 2007). Without it, particles at a wall lack the neighbours beyond it, their density
+  // and pressure are too low, and the fluid above squeezes them into a dense layer that slides
+  // along the wall. Off reproduces the seed's walls exactly.
+  bool wall_density = true;
   TimeDef time;
 };
 

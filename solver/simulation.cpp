@@ -74,6 +74,7 @@ void Simulation::compute_density() {
   const float k = scene_.fluid.stiffness, rho0 = scene_.fluid.rest_density;
   const float p_min =
       scene_.fluid.clamp_negative_pressure ? 0.0f : -std::numeric_limits<float>::max();
+  const bool wall_density = scene_.wall_density;
   // Work is cut into chunks of particles, each with its own neighbour buffer. What a particle
   // computes does not depend on the chunk or the thread that runs it.
   const std::size_t chunks = std::clamp<std::size_t>(n / 2048, 1, 16 * std::size_t(threads_));
@@ -112,11 +113,30 @@ void Simulation::compute_density() {
         }
       }
       used = static_cast<std::size_t>(out - list.data());
-      rho[i] = m * c * sum;
+      rho[i] = m * c * sum + (wall_density ? wall_density_(xi, yi, zi) : 0.0f);
       p[i] = std::max(k * (rho[i] - rho0), p_min);
     }
     nb_end_[q] = static_cast<uint32_t>(used);
   }
+}
+
+float Simulation::wall_density_(float x, float y, float z) const {
+  // Each wall face counts as a half-space of fluid at rest density: its poly6 sum at distance d
+  // is rho0 F(d/h), F(u) = 315/256 * int_u^1 (1 - t^2)^4 dt (Harada, Koshizuka & Kawaguchi
+  // 2007's wall weight, for poly6; F(0) = 1/2). Corners count both faces.
+  const float inv_h = 1.0f / kernels_.h;
+  const float p[3] = {x, y, z};
+  float sum = 0.0f;
+  for (int a = 0; a < 3; ++a)
+    for (const float d : {p[a] - scene_.domain.min[a], scene_.domain.max[a] - p[a]}) {
+      const float u = std::max(d * inv_h, 0.0f);
+      if (u >= 1.0f) continue;
+      const float u2 = u * u;
+      // G(u) = u - 4u^3/3 + 6u^5/5 - 4u^7/7 + u^9/9, the antiderivative of (1 - u^2)^4.
+      const float g = u * (1.0f + u2 * (-4.0f / 3 + u2 * (6.0f / 5 + u2 * (-4.0f / 7 + u2 / 9))));
+      sum += 0.5f - (315.0f / 256.0f) * g;
+    }
+  return scene_.fluid.rest_density * sum;
 }
 
 void Simulation::compute_accelerations() {

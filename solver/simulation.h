@@ -74,6 +74,7 @@ class Simulation {
   void find_neighbours();
   void compute_density();
   void compute_accelerations();
+  float wall_density_(float x, float y, float z) const;
   void integrate(double dt);
   [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside,
                                  int32_t too_fast) const;
