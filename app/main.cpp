@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -73,7 +74,14 @@ int cmd_run(const std::string& case_file, const std::string& out,
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
-  sph::io::run_case(c, o);
+  try {
+    sph::io::run_case(c, o);
+  } catch (const sph::UnstableError& e) {
+    std::cerr << "unstable: " << e.what() << "\n"
+              << "the frames written before it are kept: "
+              << (fs::path(out) / "particles.pvd").string() << "\n";
+    return kUnstable;
+  }
   return kOk;
 }
 
@@ -152,7 +160,21 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
 
 }  // namespace
 
+// OpenMP threads that spin at barriers take cores from whatever else runs on the machine, and on a
+// shared one that made two threads 2.6x slower than one (measured on the dam break). libgomp reads
+// OMP_WAIT_POLICY once, before main, so when the user has not chosen one we run again with
+// "passive" (threads sleep at barriers; the cost on an idle machine is a few microseconds per
+// parallel loop). SPH_NO_REEXEC stops the loop should exec fail to change the environment.
+void prefer_passive_waiting(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("SPH_NO_REEXEC")) return;
+  setenv("OMP_WAIT_POLICY", "passive", 1);
+  setenv("SPH_NO_REEXEC", "1", 1);
+  execv("/proc/self/exe", argv);
+  // exec failed: go on with the default policy.
+}
+
 int main(int argc, char** argv) {
+  prefer_passive_waiting(argv);
   CLI::App app{"sph: Smoothed Particle Hydrodynamics (Mueller et al. 2003) to ParaView datasets"};
   app.set_version_flag("--version", SPH_VERSION);
   app.require_subcommand(1);

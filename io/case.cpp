@@ -1,6 +1,7 @@
 #include "io/case.h"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -142,7 +143,9 @@ int clean(int x) {
 
 class Reader {
  public:
-  Reader(const json& root, std::string source) : root_(root), source_(std::move(source)) {}
+  // overrides: the --set assignments, so a bad value is blamed on the --set that gave it.
+  Reader(const json& root, std::string source, std::vector<std::string> overrides = {})
+      : root_(root), source_(std::move(source)), overrides_(std::move(overrides)) {}
 
   template <class T>
   void number(const std::string& key, T& out, const char* unit, Range r, const char*) {
@@ -215,7 +218,17 @@ class Reader {
   }
 
   const std::set<std::string>& known() const { return known_; }
-  [[noreturn]] void fail(const std::string& what) const { throw CaseError(source_ + ": " + what); }
+  // Messages start with the key path they are about: when a --set gave that key, name it.
+  [[noreturn]] void fail(const std::string& what) const {
+    for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it) {
+      const std::string key = it->substr(0, it->find('='));
+      if (what.rfind(key, 0) == 0 && (what.size() == key.size() ||
+                                      !std::isalnum(static_cast<unsigned char>(what[key.size()])) &&
+                                          what[key.size()] != '_' && what[key.size()] != '.'))
+        throw CaseError("--set " + *it + ": " + what);
+    }
+    throw CaseError(source_ + ": " + what);
+  }
   static std::string num(double x) {
     std::ostringstream s;
     s << std::setprecision(10) << x;
@@ -261,6 +274,7 @@ class Reader {
 
   const json& root_;
   std::string source_;
+  std::vector<std::string> overrides_;
   std::set<std::string> known_;
 };
 
@@ -367,8 +381,16 @@ void apply_override(json& root, const std::string& assignment, const std::string
     throw CaseError("--set " + assignment + ": expected key.path=value, e.g. time.dt=0.001");
   const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
   const auto keys = known_keys();
-  if (std::find(keys.begin(), keys.end(), key) == keys.end())
+  if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+    if (is_prefix_of_known(key) && key != "surface")
+      throw CaseError(
+          "--set " + assignment + ": " + key +
+          " is a group of settings, not one; set one of its keys, e.g. " +
+          *std::find_if(keys.begin(), keys.end(),
+                        [&](const std::string& k) { return k.rfind(key + ".", 0) == 0; }) +
+          "=...");
     throw CaseError("--set " + assignment + ": unknown key " + key + suggestion(key));
+  }
   json value = json::parse(text, nullptr, false);
   if (value.is_discarded()) value = text;  // a bare word is a string: --set output.format=vtu
   json* j = &root;
@@ -404,8 +426,13 @@ void check_consistency(const Case& c, const Reader& r) {
   for (std::size_t i = 0; i < s.particles.blocks.size(); ++i) {
     const Box& b = s.particles.blocks[i];
     if (!s.domain.contains(b.min) || !s.domain.contains(b.max))
-      r.fail("particles.blocks[" + std::to_string(i) + "] reaches outside the domain: every " +
-             "block must lie within domain.min .. domain.max");
+      r.fail("particles.blocks[" + std::to_string(i) + "] = [" + Reader::num(b.min.x) + ", " +
+             Reader::num(b.min.y) + ", " + Reader::num(b.min.z) + "] .. [" + Reader::num(b.max.x) +
+             ", " + Reader::num(b.max.y) + ", " + Reader::num(b.max.z) +
+             "] reaches outside the domain [" + Reader::num(s.domain.min.x) + ", " +
+             Reader::num(s.domain.min.y) + ", " + Reader::num(s.domain.min.z) + "] .. [" +
+             Reader::num(s.domain.max.x) + ", " + Reader::num(s.domain.max.y) + ", " +
+             Reader::num(s.domain.max.z) + "]: every block must lie within the domain");
   }
   if (s.particles.support_radius < s.particles.spacing)
     r.fail("particles.support_radius = " + Reader::num(s.particles.support_radius) +
@@ -496,14 +523,19 @@ class Describer {
   }
   bool section(const std::string&, bool& on) { return on; }
   void boxes(const std::string& k, std::vector<Box>& v, const char* unit, const char* doc) {
+    auto vec = [](Vec3 p) {
+      return "[" + Reader::num(p.x) + ", " + Reader::num(p.y) + ", " + Reader::num(p.z) + "]";
+    };
     line(k, std::to_string(v.size()) + " block(s)", unit, "", doc);
+    for (std::size_t i = 0; i < v.size(); ++i)
+      line(k + "[" + std::to_string(i) + "]", vec(v[i].min) + " .. " + vec(v[i].max), unit, "", "");
   }
 
  private:
   void line(const std::string& k, const std::string& v, const char* unit, const std::string& range,
             const char* doc) {
-    out << "  " << std::left << std::setw(28) << k << std::setw(26) << v << std::setw(8) << unit
-        << std::setw(22) << range << doc << "\n";
+    out << "  " << std::left << std::setw(34) << k << " " << std::setw(30) << v << " "
+        << std::setw(8) << unit << " " << std::setw(22) << range << " " << doc << "\n";
   }
 };
 
@@ -540,7 +572,7 @@ Case parse_case(const std::string& text, const std::string& source,
 
   Case c;
   c.source = source;
-  Reader r(root, source);
+  Reader r(root, source, overrides);
   describe(r, c);
   check_unknown(root, "", r);
   check_consistency(c, r);

@@ -39,6 +39,12 @@ class Log {
     }
     file_ << s << "\n" << std::flush;
   }
+  // For what app/ prints itself (errors go to stderr there, once).
+  void file_only(const std::string& s) {
+    if (console_ && progress_shown_) *console_ << "\r\033[K" << std::flush;
+    progress_shown_ = false;
+    file_ << s << "\n" << std::flush;
+  }
   void progress(const std::string& s) {
     if (!console_) return;
     *console_ << "\r\033[K" << s << std::flush;
@@ -203,7 +209,7 @@ RunReport run_case(const Case& c, const RunOptions& o) {
           const std::string where = "stopped by a signal at t = " + fixed(sim.time(), 4) +
                                     " s; kept " + std::to_string(rep.frames) + " frame(s) in " +
                                     (o.out / "particles.pvd").string();
-          log.line(where);
+          log.file_only(where);
           throw Interrupted(where);
         }
         const double remaining = target - sim.time();
@@ -220,10 +226,10 @@ RunReport run_case(const Case& c, const RunOptions& o) {
       }
     }
   } catch (const UnstableError& e) {
-    log.line("unstable: " + std::string(e.what()));
-    log.line("kept " + std::to_string(rep.frames) +
-             " frame(s) up to t = " + fixed(rep.frames ? times[rep.frames - 1] : 0.0, 4) +
-             " s in " + (o.out / "particles.pvd").string());
+    log.file_only("unstable: " + std::string(e.what()));
+    log.file_only("kept " + std::to_string(rep.frames) +
+                  " frame(s) up to t = " + fixed(rep.frames ? times[rep.frames - 1] : 0.0, 4) +
+                  " s in " + (o.out / "particles.pvd").string());
     throw;
   }
   rep.steps = sim.steps();

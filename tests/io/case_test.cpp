@@ -332,7 +332,11 @@ TEST(Case, SetOverrides) {
   EXPECT_CONTAINS(msg, "did you mean time.dt?");
   // A section is not a parameter.
   msg = error_of(kValid, {"time=1"});
-  EXPECT_CONTAINS(msg, "unknown key time");
+  EXPECT_CONTAINS(msg, "time is a group of settings");
+  EXPECT_CONTAINS(msg, "time.dt=");
+  // A bad value is blamed on the --set that gave it, not on the file.
+  msg = error_of(kValid, {"time.dt=fast"});
+  EXPECT_EQ(msg.rfind("--set time.dt=fast: ", 0), 0u) << msg;
   // A value of the wrong type.
   msg = error_of(kValid, {"time.dt=fast"});
   EXPECT_CONTAINS(msg, "time.dt");
