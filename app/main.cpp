@@ -46,22 +46,41 @@ extern "C" void on_signal(int) {
   g_stop.store(true);
 }
 
-// A folder we may write into: it exists and is writable, or can be created. Checked before
-// anything is written, so a bad -o changes nothing.
-void check_output_folder(const fs::path& out) {
+// The output folder exists (created if need be) and is writable, or the run does not start:
+// a bad -o is bad input (status 2) like a bad case, and it leaves nothing behind.
+void prepare_output_folder(const std::string& out) {
+  if (out.empty()) throw sph::io::CaseError("-o \"\": the output folder needs a name");
   std::error_code ec;
-  fs::path p = fs::absolute(out, ec);
-  if (fs::exists(p, ec) && !fs::is_directory(p, ec))
-    throw sph::io::CaseError("-o " + out.string() + ": exists and is not a folder");
-  while (!p.empty() && !fs::exists(p, ec)) p = p.parent_path();
-  if (access(p.c_str(), W_OK) != 0)
-    throw sph::io::CaseError("-o " + out.string() + ": cannot write into " + p.string());
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw sph::io::CaseError("-o " + out + ": exists and is not a folder");
+  fs::create_directories(out, ec);
+  if (ec) throw sph::io::CaseError("-o " + out + ": cannot create the folder: " + ec.message());
+  if (access(out.c_str(), W_OK) != 0)
+    throw sph::io::CaseError("-o " + out + ": the folder is not writable");
+}
+
+// Refuses a scene that cannot fit in this machine's memory before allocating any of it.
+void check_memory(const sph::SceneDef& s) {
+  // Measured by `sph info` on the dam break: 233 bytes per particle in the solver's buffers,
+  // plus a particle frame's copy for the writer.
+  constexpr double kBytesPerParticle = 300;
+  const double n = double(sph::io::particle_count(s));
+  const double need = n * kBytesPerParticle;
+  const double have = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+  if (have > 0 && need > 0.8 * have) {
+    std::ostringstream msg;
+    msg << std::setprecision(3) << "particles.blocks hold " << n << " particles at spacing "
+        << s.particles.spacing << " m, which need about " << need / (1 << 30)
+        << " GiB; this machine has " << have / (1 << 30) << " GiB: use a larger particles.spacing";
+    throw sph::io::CaseError(msg.str());
+  }
 }
 
 int cmd_run(const std::string& case_file, const std::string& out,
             const std::vector<std::string>& sets, int threads, bool quiet) {
   const sph::io::Case c = sph::io::load_case(case_file, sets);
-  check_output_folder(out);
+  check_memory(c.scene);
+  prepare_output_folder(out);
   sph::io::RunOptions o;
   o.out = out;
   o.threads = threads;
@@ -104,6 +123,7 @@ std::string sec(double s) {
 
 int cmd_info(const std::string& case_file, const std::vector<std::string>& sets, int threads) {
   const sph::io::Case c = sph::io::load_case(case_file, sets);
+  check_memory(c.scene);
   const sph::SceneDef& s = c.scene;
   std::cout << "case " << s.name << " (" << case_file << ")\n\nparameters (resolved):\n"
             << sph::io::describe_parameters(c);
@@ -234,6 +254,9 @@ int main(int argc, char** argv) {
     return kInterrupted;
   } catch (const sph::io::IoError& e) {
     std::cerr << "error: " << e.what() << "\n";
+    return kIoError;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "error: out of memory: use a larger particles.spacing or fewer particles\n";
     return kIoError;
   }
   return kOk;

@@ -1,5 +1,6 @@
 #include "io/run.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -166,10 +167,6 @@ RunReport run_case(const Case& c, const RunOptions& o) {
 
   PvdCollection pvd(o.out / "particles.pvd");
   PvdCollection surface_pvd(o.out / "surface.pvd");
-  if (c.surface_enabled) {
-    fs::create_directories(o.out / "surface", ec);
-    if (ec) throw IoError((o.out / "surface").string() + ": cannot create: " + ec.message());
-  }
   auto write_frame = [&](std::size_t k, double t) {
     auto t0 = Clock::now();
     const std::string rel = "particles/" + frame_file_name(k, ext);
@@ -197,8 +194,39 @@ RunReport run_case(const Case& c, const RunOptions& o) {
     rep.surface_triangles += mesh.triangles.size();
   };
 
+  // Frames of an earlier run in this folder would be mistaken for this one's (a file series
+  // opened by pattern): remove the files sph names NNNNNN.vtp/.vtu/.ply/.obj, nothing else.
+  std::size_t stale = 0;
+  for (const char* sub : {"particles", "surface"}) {
+    if (!fs::is_directory(o.out / sub, ec)) continue;
+    for (const auto& e : fs::directory_iterator(o.out / sub, ec)) {
+      const std::string name = e.path().filename().string();
+      const std::string stem = e.path().stem().string(), ext = e.path().extension().string();
+      const bool ours = stem.size() == 6 && std::all_of(stem.begin(), stem.end(), ::isdigit) &&
+                        (ext == ".vtp" || ext == ".vtu" || ext == ".ply" || ext == ".obj");
+      if (ours && fs::remove(e.path(), ec)) ++stale;
+    }
+  }
+  for (const char* f : {"surface.pvd", "check.csv"})
+    if (fs::remove(o.out / f, ec)) ++stale;
+  if (stale)
+    log.line("removed " + std::to_string(stale) + " file(s) of an earlier run in " +
+             o.out.string());
+  if (c.surface_enabled) {
+    fs::create_directories(o.out / "surface", ec);
+    if (ec) throw IoError((o.out / "surface").string() + ": cannot create: " + ec.message());
+  }
+
   // Step 0's densities and pressures belong in frame 0.
   sim.evaluate();
+  {
+    const StepLimits lim = sim.limits();
+    if (dt > lim.min())
+      log.line("warning: time.dt = " + std::to_string(dt) + " s exceeds the " + lim.limiting() +
+               " limit " + std::to_string(lim.min()) +
+               " s at t = 0 (sph info shows all limits); "
+               "the run may go unstable");
+  }
   write_frame(0, 0.0);
   const auto t_loop = Clock::now();
   try {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -101,6 +102,39 @@ TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
   expect_rejected(run(kSph + " run " + (dir_ / "missing.json").string() + o),
                   {"missing.json", "cannot open"}, out);
   expect_rejected(run(kSph + " run " + seed() + o + " --threads 0"), {"threads"}, out);
+}
+
+TEST_F(Cli, BadOutputFolderOrTooManyParticlesIsBadInput) {
+  const fs::path file = dir_ / "a_file";
+  std::ofstream(file) << "x";
+  for (const std::string& o :
+       {file.string(), (file / "sub").string(), std::string("/proc/sph_out")}) {
+    const Result r = run(kSph + " run " + seed() + " -o " + o + " --set time.end=0.1");
+    EXPECT_EQ(r.status, 2) << o << ": " << r.out;
+    EXPECT_NE(r.out.find("-o " + o), std::string::npos) << r.out;
+  }
+  EXPECT_EQ(slurp(file), "x");
+  const fs::path out = dir_ / "huge";
+  const Result r = run(kSph + " run " + seed() + " -o " + out.string() +
+                       " --set particles.spacing=0.004 --set particles.support_radius=0.012");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("GiB"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(Cli, ARunRemovesTheFramesOfAnEarlierRunInItsFolder) {
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(
+      run(kSph + " run " + seed() + " -o " + out.string() + " --quiet --set time.end=0.5").status,
+      0);
+  std::ofstream(out / "particles" / "notes.txt") << "mine";  // not a file sph writes
+  ASSERT_EQ(run(kSph + " run " + seed() + " -o " + out.string() +
+                " --quiet --set time.end=0.1 --set output.format=vtu")
+                .status,
+            0);
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(out / "particles")) names.insert(e.path().filename());
+  EXPECT_EQ(names, (std::set<std::string>{"000000.vtu", "000001.vtu", "000002.vtu", "notes.txt"}));
 }
 
 TEST_F(Cli, RejectedRunDoesNotCreateTheOutputFolder) {
@@ -230,10 +264,10 @@ TEST_F(Cli, InfoReportsLimitsAndWarnsWhenDtExceedsOne) {
 TEST_F(Cli, SurfaceRunCheckAndResurfaceAgree) {
   const fs::path out = dir_ / "out";
   // --set surface.* turns the surface on, as a "surface" block in the case would.
-  const Result r = run(kSph + " run " + (kSource / "cases/dam_break.json").string() + " -o " +
-                       out.string() +
-                       " --quiet --set time.end=0.1 --set time.frame_interval=0.05"
-                       " --set surface.smoothing_iterations=5");
+  const Result r =
+      run(kSph + " run " + (kSource / "cases/dam_break.json").string() + " -o " + out.string() +
+          " --quiet --set time.end=0.1 --set time.frame_interval=0.05"
+          " --set surface.smoothing_iterations=5");
   ASSERT_EQ(r.status, 0) << r.out;
   for (const char* f : {"surface.pvd", "surface/000000.vtp", "surface/000002.vtp", "view.py"})
     EXPECT_TRUE(fs::exists(out / f)) << f;
@@ -281,7 +315,8 @@ TEST_F(Cli, CheckFailsWithStatus1OnAnOpenMesh) {
   EXPECT_EQ(run(kSph + " check " + (dir_ / "nothing").string()).status, 4);
 }
 
-// What ParaView itself reads: the project's own code plays no part in this check.
+// What ParaView itself reads: the project's own code plays no part in this check. Runs of
+// pvpython are serialised (flock): two at once under Xvfb have failed intermittently here.
 TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
   const fs::path tools = kSource.parent_path() / "shared" / "tools";
   if (!fs::exists(tools / "pvpython")) GTEST_SKIP() << "no " << tools << " beside the repo";
@@ -292,8 +327,8 @@ TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
             0);
   const fs::path js = dir_ / "pv.json";
   const Result pv =
-      run("bash " + (tools / "pvpython").string() + " " + (tools / "pvinspect.py").string() + " " +
-          out.string() + " --json " + js.string());
+      run("flock /tmp/sph_pvpython.lock bash " + (tools / "pvpython").string() + " " +
+          (tools / "pvinspect.py").string() + " " + out.string() + " --json " + js.string());
   ASSERT_EQ(pv.status, 0) << pv.out;
   const std::string rep = slurp(js);
   EXPECT_NE(rep.find("\"timesteps\": 5"), std::string::npos) << rep;
@@ -308,13 +343,15 @@ TEST_F(Cli, ParaViewFindsTheSurfaceClosed) {
   const fs::path tools = kSource.parent_path() / "shared" / "tools";
   if (!fs::exists(tools / "pvpython")) GTEST_SKIP() << "no " << tools << " beside the repo";
   const fs::path out = dir_ / "out";
-  ASSERT_EQ(run(kSph + " run " + (kSource / "cases/dam_break.json").string() + " -o " +
-                out.string() + " --quiet --set time.end=0.15 --set time.frame_interval=0.15" +
-                " --set surface.iso=0.5").status, 0);
+  ASSERT_EQ(
+      run(kSph + " run " + (kSource / "cases/dam_break.json").string() + " -o " + out.string() +
+          " --quiet --set time.end=0.15 --set time.frame_interval=0.15" + " --set surface.iso=0.5")
+          .status,
+      0);
   const fs::path js = dir_ / "pv.json";
-  const Result pv = run("bash " + (tools / "pvpython").string() + " " +
-                        (tools / "pvinspect.py").string() + " " + out.string() + " --json " +
-                        js.string());
+  const Result pv =
+      run("flock /tmp/sph_pvpython.lock bash " + (tools / "pvpython").string() + " " +
+          (tools / "pvinspect.py").string() + " " + out.string() + " --json " + js.string());
   ASSERT_EQ(pv.status, 0) << pv.out;
   const std::string rep = slurp(js);
   const std::size_t s = rep.find("\"surface.pvd\"");
@@ -333,12 +370,14 @@ TEST_F(Cli, ParaViewFindsTheSurfaceClosed) {
   EXPECT_EQ(frames, 2) << surf;
   EXPECT_EQ(surf.find("\"non_manifold_edges\": 1"), std::string::npos) << surf;
   std::regex nm("\"non_manifold_edges\": ([0-9]+)");
-  for (auto it = std::sregex_iterator(surf.begin(), surf.end(), nm); it != std::sregex_iterator(); ++it)
+  for (auto it = std::sregex_iterator(surf.begin(), surf.end(), nm); it != std::sregex_iterator();
+       ++it)
     EXPECT_EQ((*it)[1].str(), "0") << surf;
   // view.py opens the whole output in ParaView and renders it.
   const fs::path png = dir_ / "view.png";
-  const Result view = run("SPH_VIEW_SCREENSHOT=" + png.string() + " bash " +
-                          (tools / "pvpython").string() + " " + (out / "view.py").string());
+  const Result view =
+      run("SPH_VIEW_SCREENSHOT=" + png.string() + " flock /tmp/sph_pvpython.lock bash " +
+          (tools / "pvpython").string() + " " + (out / "view.py").string());
   EXPECT_EQ(view.status, 0) << view.out;
   EXPECT_GT(fs::exists(png) ? fs::file_size(png) : 0, 10000u) << view.out;
 }
