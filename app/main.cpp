@@ -3,6 +3,7 @@
 // --set, arguments), 3 the run went unstable, 4 a file could not be written or read mid-run, 130
 // stopped by SIGINT or SIGTERM (every frame written before is whole and listed).
 #include <omp.h>
+#include <sys/auxv.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -187,6 +189,12 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
 // parallel loop). SPH_NO_REEXEC stops the loop should exec fail to change the environment.
 void prefer_passive_waiting(char** argv) {
   if (std::getenv("OMP_WAIT_POLICY") || std::getenv("SPH_NO_REEXEC")) return;
+  // Only when /proc/self/exe is this program: not under valgrind or an explicit ld.so, where
+  // it is the tool, which must not be re-run with sph's arguments.
+  std::error_code ec;
+  const char* invoked =
+      std::strchr(argv[0], '/') ? argv[0] : reinterpret_cast<const char*>(getauxval(AT_EXECFN));
+  if (!invoked || !fs::equivalent("/proc/self/exe", invoked, ec) || ec) return;
   setenv("OMP_WAIT_POLICY", "passive", 1);
   setenv("SPH_NO_REEXEC", "1", 1);
   execv("/proc/self/exe", argv);
@@ -257,6 +265,9 @@ int main(int argc, char** argv) {
     return kIoError;
   } catch (const std::bad_alloc&) {
     std::cerr << "error: out of memory: use a larger particles.spacing or fewer particles\n";
+    return kIoError;
+  } catch (const std::exception& e) {  // a library's contract was broken: say so, do not abort
+    std::cerr << "error: " << e.what() << "\n";
     return kIoError;
   }
   return kOk;

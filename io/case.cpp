@@ -13,6 +13,8 @@
 #include <sstream>
 #include <type_traits>
 
+#include "solver/kernels.h"
+
 namespace sph::io {
 
 using nlohmann::json;
@@ -157,6 +159,8 @@ class Reader {
     if constexpr (std::is_integral_v<T>)
       if (x != std::floor(x)) fail(key + " = " + num(x) + " must be a whole number");
     check_range(key, x, unit, r);
+    // The stored value must be in range too: 1e-46 passes as a double and is 0 as a float.
+    check_range(key, double(static_cast<T>(x)), unit, r);
     out = static_cast<T>(x);
   }
   // An optional block: present in the file (as an object) or not.
@@ -381,8 +385,11 @@ void apply_override(json& root, const std::string& assignment, const std::string
     throw CaseError("--set " + assignment + ": expected key.path=value, e.g. time.dt=0.001");
   const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
   const auto keys = known_keys();
-  if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
-    if (is_prefix_of_known(key) && key != "surface")
+  json value = json::parse(text, nullptr, false);
+  if (value.is_discarded()) value = text;  // a bare word is a string: --set output.format=vtu
+  const bool whole_section = key == "surface" && value.is_object();  // --set surface={}
+  if (!whole_section && std::find(keys.begin(), keys.end(), key) == keys.end()) {
+    if (is_prefix_of_known(key))
       throw CaseError(
           "--set " + assignment + ": " + key +
           " is a group of settings, not one; set one of its keys, e.g. " +
@@ -391,8 +398,6 @@ void apply_override(json& root, const std::string& assignment, const std::string
           "=...");
     throw CaseError("--set " + assignment + ": unknown key " + key + suggestion(key));
   }
-  json value = json::parse(text, nullptr, false);
-  if (value.is_discarded()) value = text;  // a bare word is a string: --set output.format=vtu
   json* j = &root;
   std::size_t pos = 0;
   while (true) {
@@ -408,6 +413,19 @@ void apply_override(json& root, const std::string& assignment, const std::string
     if (j->is_null()) *j = json::object();
     pos = dot + 1;
   }
+}
+
+// In double, so a huge block cannot wrap an integer count around to a small one.
+double particle_count_double(const SceneDef& scene) {
+  double n = 0;
+  const double s = scene.particles.spacing;
+  for (const Box& b : scene.particles.blocks) {
+    double m = 1;
+    for (int a = 0; a < 3; ++a)
+      m *= std::max(0.0, std::floor((double(b.max[a]) - double(b.min[a])) / s + 1e-4));
+    n += m;
+  }
+  return n;
 }
 
 // Checks that involve more than one parameter.
@@ -439,6 +457,19 @@ void check_consistency(const Case& c, const Reader& r) {
            " is below particles.spacing = " + Reader::num(s.particles.spacing) +
            ": particles would have no neighbours; allowed support_radius >= spacing (2 to 3 "
            "spacings is usual)");
+  if (s.particles.support_radius > 10 * s.particles.spacing)
+    r.fail("particles.support_radius = " + Reader::num(s.particles.support_radius) + " is " +
+           Reader::num(double(s.particles.support_radius) / s.particles.spacing) +
+           " spacings: allowed support_radius <= 10 * particles.spacing (2 to 3 is usual; the "
+           "cost grows as the cube)");
+  {
+    // Single-precision kernel constants: 315 / (64 pi h^9) overflows a float for h below ~5e-5 m.
+    const KernelsMuller2003 w(s.particles.support_radius);
+    if (!std::isfinite(w.poly6_constant()) || !std::isfinite(w.spiky_constant()))
+      r.fail("particles.support_radius = " + Reader::num(s.particles.support_radius) +
+             " m is too small for the solver's single-precision kernels: allowed >= 1e-4 m "
+             "(scale the scene up, e.g. millimetres as metres)");
+  }
   if (c.surface_enabled) {
     try {
       validate(c.surface);
@@ -446,12 +477,11 @@ void check_consistency(const Case& c, const Reader& r) {
       r.fail(e.what());
     }
   }
-  const std::size_t n = particle_count(s);
-  constexpr std::size_t kMaxParticles = 500'000'000;
+  const double n = particle_count_double(s);
+  constexpr double kMaxParticles = 500'000'000;
   if (n > kMaxParticles)
-    r.fail("particles.blocks hold " + std::to_string(n) + " particles at spacing " +
-           Reader::num(s.particles.spacing) + " m: at most " + std::to_string(kMaxParticles) +
-           " are allowed");
+    r.fail("particles.blocks hold " + Reader::num(n) + " particles at spacing " +
+           Reader::num(s.particles.spacing) + " m: at most 500000000 are allowed");
   const double frames = s.time.end / s.time.frame_interval;
   if (frames > 1e6)
     r.fail("time.end / time.frame_interval = " + Reader::num(frames) +
@@ -542,16 +572,8 @@ class Describer {
 }  // namespace
 
 std::size_t particle_count(const SceneDef& scene) {
-  std::size_t n = 0;
-  const double s = scene.particles.spacing;
-  for (const Box& b : scene.particles.blocks) {
-    std::size_t m = 1;
-    for (int a = 0; a < 3; ++a)
-      m *= static_cast<std::size_t>(
-          std::max(0.0, std::floor((double(b.max[a]) - double(b.min[a])) / s + 1e-4)));
-    n += m;
-  }
-  return n;
+  const double n = particle_count_double(scene);
+  return n < 1.8e19 ? static_cast<std::size_t>(n) : std::numeric_limits<std::size_t>::max();
 }
 
 Case parse_case(const std::string& text, const std::string& source,

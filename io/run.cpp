@@ -185,8 +185,11 @@ RunReport run_case(const Case& c, const RunOptions& o) {
     try {
       mesh = surface_of(p, c.scene, c.surface, o.threads, &st);
     } catch (const std::length_error& e) {
-      throw CaseError("frame " + std::to_string(k) + " (t = " + fixed(t, 4) + " s): " + e.what() +
-                      "; allowed: a larger surface.cell_size");
+      const std::string what = "surface of frame " + std::to_string(k) + " (t = " + fixed(t, 4) +
+                               " s): " + e.what() + "; use a larger surface.cell_size (sph " +
+                               "surface " + o.out.string() + " can redo the surfaces)";
+      log.file_only(what);
+      throw IoError(what);
     }
     surface_pvd.add(t, write_surface_frame(mesh, o.out, k, c.surface_output));
     surface_pvd.write();
@@ -202,12 +205,12 @@ RunReport run_case(const Case& c, const RunOptions& o) {
     for (const auto& e : fs::directory_iterator(o.out / sub, ec)) {
       const std::string name = e.path().filename().string();
       const std::string stem = e.path().stem().string(), ext = e.path().extension().string();
-      const bool ours = stem.size() == 6 && std::all_of(stem.begin(), stem.end(), ::isdigit) &&
+      const bool ours = stem.size() >= 6 && std::all_of(stem.begin(), stem.end(), ::isdigit) &&
                         (ext == ".vtp" || ext == ".vtu" || ext == ".ply" || ext == ".obj");
       if (ours && fs::remove(e.path(), ec)) ++stale;
     }
   }
-  for (const char* f : {"surface.pvd", "check.csv"})
+  for (const char* f : {"particles.pvd", "surface.pvd", "check.csv"})
     if (fs::remove(o.out / f, ec)) ++stale;
   if (stale)
     log.line("removed " + std::to_string(stale) + " file(s) of an earlier run in " +
@@ -215,6 +218,7 @@ RunReport run_case(const Case& c, const RunOptions& o) {
   if (c.surface_enabled) {
     fs::create_directories(o.out / "surface", ec);
     if (ec) throw IoError((o.out / "surface").string() + ": cannot create: " + ec.message());
+    surface_pvd.write();  // view.py opens it even if the first surface fails
   }
 
   // Step 0's densities and pressures belong in frame 0.

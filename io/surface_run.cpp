@@ -270,8 +270,14 @@ CheckReport check_series(const fs::path& out, std::ostream& console) {
   }
   auto reference = [&](double t) {
     for (const PvdEntry& p : particles)
-      if (std::abs(p.time - t) <= 1e-9 * std::max(1.0, std::abs(t)))
-        return particle_volume * double(read_particles(out / p.file).size());
+      if (std::abs(p.time - t) <= 1e-9 * std::max(1.0, std::abs(t))) {
+        try {
+          return particle_volume * double(read_particles(out / p.file).size());
+        } catch (const IoError& e) {  // the surface is still certified, without a volume error
+          console << "no reference volume at t = " << t << " s: " << e.what() << "\n";
+          return std::nan("");
+        }
+      }
     return std::nan("");
   };
 

@@ -453,3 +453,45 @@ TEST(Case, SeedBoxHasTheCourseProjectNumbers) {
 
 }  // namespace
 }  // namespace sph::io
+
+namespace sph::io {
+namespace {
+
+// Values that pass a naive range check but would break the solver are rejected up front.
+TEST(Case, RejectsValuesThatWouldBreakTheSolver) {
+  // 1e-46 is above 0 as a double but 0 as the float the solver stores.
+  EXPECT_NE(error_of("{}", {"particles.spacing=1e-46", "particles.support_radius=1e-46"})
+                .find("particles.spacing = 0 is out of range"),
+            std::string::npos);
+  // A kernel 50 spacings wide would make the lattice sum and neighbour lists explode.
+  EXPECT_NE(error_of("{}", {"particles.support_radius=0.5"}).find("<= 10 * particles.spacing"),
+            std::string::npos);
+  // poly6's 315 / (64 pi h^9) overflows a float for h = 5e-5 m.
+  const std::string tiny = R"({"domain": {"min": [0,0,0], "max": [0.001,0.001,0.001]},
+    "particles": {"spacing": 4e-5, "radius": 2e-5, "support_radius": 5e-5,
+                  "blocks": [{"min": [0,0,0], "max": [0.0004,0.0004,0.0004]}]}})";
+  EXPECT_NE(error_of(tiny).find("too small for the solver's single-precision kernels"),
+            std::string::npos)
+      << error_of(tiny);
+  // 2^22 particles per axis: 2^66 in all, which wraps a 64-bit count to 0.
+  const std::string huge = R"({"domain": {"min": [0,0,0], "max": [4096,4096,4096]},
+    "particles": {"spacing": 0.0009765625, "radius": 0.0004, "support_radius": 0.0025,
+                  "blocks": [{"min": [0,0,0], "max": [4096,4096,4096]}]}})";
+  EXPECT_NE(error_of(huge).find("at most 500000000 are allowed"), std::string::npos)
+      << error_of(huge);
+}
+
+TEST(Case, SetSurfaceToAnObjectTurnsTheSurfaceOn) {
+  const Case off = parse_case("{}", "test");
+  EXPECT_FALSE(off.surface_enabled);
+  const Case on = parse_case("{}", "test", {"surface={}"});
+  EXPECT_TRUE(on.surface_enabled);
+  EXPECT_EQ(on.surface.iso, SurfaceDef{}.iso);
+  const Case iso = parse_case("{}", "test", {"surface.iso=0.4"});
+  EXPECT_TRUE(iso.surface_enabled);
+  EXPECT_FLOAT_EQ(iso.surface.iso, 0.4f);
+  EXPECT_NE(error_of("{}", {"surface=3"}).find("surface"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace sph::io
