@@ -25,6 +25,8 @@
 #include <limits>
 #include <string>
 
+#include "io/vtk_xml.h"
+
 namespace sph::io {
 
 namespace fs = std::filesystem;
@@ -69,35 +71,7 @@ void write_vtk(const SurfaceMesh& m, const fs::path& file, bool vtu, bool compre
   if (m.normals.size() == m.vertices.size() && !m.vertices.empty())
     data->GetPointData()->SetNormals(float3(m.normals, "Normals"));
 
-  const fs::path tmp = temporary_for(file);
-  auto configure = [&](auto* w) {
-    w->SetFileName(tmp.c_str());
-    w->SetInputData(data);
-    w->SetDataModeToAppended();
-    w->EncodeAppendedDataOff();  // raw binary, not base64
-    w->SetHeaderTypeToUInt64();  // blocks over 4 GiB stay readable
-    if (compress)
-      w->SetCompressorTypeToZLib();
-    else
-      w->SetCompressorTypeToNone();
-    return w->Write() == 1 && w->GetErrorCode() == vtkErrorCode::NoError;
-  };
-  bool ok;
-  if (vtu) {
-    vtkNew<vtkXMLUnstructuredGridWriter> w;
-    ok = configure(w.Get());
-  } else {
-    vtkNew<vtkXMLPolyDataWriter> w;
-    ok = configure(w.Get());
-  }
-  if (!ok) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw IoError(file.string() +
-                  ": VTK could not write the surface (disk full or folder not "
-                  "writable?)");
-  }
-  commit_file(tmp, file);
+  write_xml_atomic(data, file, compress, "surface");
 }
 
 template <class T>

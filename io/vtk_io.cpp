@@ -30,6 +30,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include "io/vtk_xml.h"
+
 namespace sph::io {
 
 namespace fs = std::filesystem;
@@ -137,6 +139,11 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
   if (data->GetPointData()->HasArray("velocity"))
     data->GetPointData()->SetActiveVectors("velocity");
 
+  write_xml_atomic(data, file, compress, "particle file");
+}
+
+void write_xml_atomic(vtkPointSet* data, const fs::path& file, bool compress,
+                      const std::string& what) {
   const fs::path tmp = temporary_for(file);
   auto configure = [&](auto* w) {
     w->SetFileName(tmp.c_str());
@@ -152,7 +159,7 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
     return w->Write() == 1 && w->GetErrorCode() == vtkErrorCode::NoError;
   };
   bool ok;
-  if (format == ParticleFormat::Vtp) {
+  if (data->IsA("vtkPolyData")) {
     vtkNew<vtkXMLPolyDataWriter> w;
     ok = configure(w.Get());
   } else {
@@ -162,9 +169,8 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
   if (!ok) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw IoError(file.string() +
-                  ": VTK could not write the particle file (disk full or "
-                  "folder not writable?)");
+    throw IoError(file.string() + ": VTK could not write the " + what +
+                  " (disk full or folder not writable?)");
   }
   commit_file(tmp, file);
 }
