@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Instructions per particle-step of each solver phase, counted by callgrind: the figure that
+# does not move with the machine's load. This is the measurement behind the solver's neighbour
+# list, half-h cells and branch-free candidate loop (commit "Solver: neighbour list ..."):
+# density + forces went from 1.79e9 + 1.87e9 to 0.24e9 + 0.09e9 instructions for these 10 steps.
+# At commit "One VTK XML writer" it prints 3747 (density, of which ~265 the walls.density term
+# and the first step's list growth) and 1087 (forces) per particle-step.
+#
+#   bench/callgrind_step.sh [build/bin/sph [--set key=value ...]]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+sph=${1:-build/bin/sph}
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+# 10 steps of the 8192-particle dam break (plus the evaluation for frame 0), one thread.
+SPH_NO_REEXEC=1 valgrind --tool=callgrind --callgrind-out-file="$out/cg.out" \
+  "$sph" run cases/dam_break.json -o "$out/run" --threads 1 --quiet \
+  --set time.end=0.0006 --set time.frame_interval=0.0006 "${@:2}" >/dev/null 2>&1
+particle_steps=$((8192 * 11))
+callgrind_annotate "$out/cg.out" 2>/dev/null |
+  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_accelerations|find_neighbours|integrate)/ {
+      gsub(",", "", $1); name = $0; sub(/.*Simulation::/, "", name); sub(/\(.*/, "", name);
+      printf "%-24s %12d instructions  %8.0f per particle-step\n", name, $1, $1 / ps }'
