@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "io/clock.h"
 #include "io/surface_run.h"
 #include "io/vtk_io.h"
 #include "solver/errors.h"
@@ -19,11 +20,6 @@ namespace sph::io {
 namespace fs = std::filesystem;
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Everything the run prints goes to the console (if any) and to OUT/log.txt.
 class Log {

@@ -14,6 +14,7 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "io/clock.h"
 #include "io/surface_io.h"
 #include "io/vtk_io.h"
 
@@ -22,11 +23,6 @@ namespace sph::io {
 namespace fs = std::filesystem;
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 std::string fixed(double x, int digits) {
   std::ostringstream s;

@@ -317,6 +317,16 @@ TEST_F(Cli, CheckFailsWithStatus1OnAnOpenMesh) {
 
 // What ParaView itself reads: the project's own code plays no part in this check. Runs of
 // pvpython are serialised (flock): two at once under Xvfb have failed intermittently here.
+// pvinspect.py's JSON report of OUT ("" when it failed, with the failure recorded).
+std::string pvinspect(const fs::path& tools, const fs::path& out) {
+  const fs::path js = out.parent_path() / "pv.json";
+  const Result pv =
+      run("flock /tmp/sph_pvpython.lock bash " + (tools / "pvpython").string() + " " +
+          (tools / "pvinspect.py").string() + " " + out.string() + " --json " + js.string());
+  EXPECT_EQ(pv.status, 0) << pv.out;
+  return pv.status == 0 ? slurp(js) : std::string();
+}
+
 TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
   const fs::path tools = kSource.parent_path() / "shared" / "tools";
   if (!fs::exists(tools / "pvpython")) GTEST_SKIP() << "no " << tools << " beside the repo";
@@ -325,12 +335,8 @@ TEST_F(Cli, ParaViewReadsTheSeriesWithTimesAndArrays) {
                 " --quiet --set time.end=0.2 --set time.frame_interval=0.05")
                 .status,
             0);
-  const fs::path js = dir_ / "pv.json";
-  const Result pv =
-      run("flock /tmp/sph_pvpython.lock bash " + (tools / "pvpython").string() + " " +
-          (tools / "pvinspect.py").string() + " " + out.string() + " --json " + js.string());
-  ASSERT_EQ(pv.status, 0) << pv.out;
-  const std::string rep = slurp(js);
+  const std::string rep = pvinspect(tools, out);
+  ASSERT_FALSE(rep.empty());
   EXPECT_NE(rep.find("\"timesteps\": 5"), std::string::npos) << rep;
   EXPECT_NE(rep.find("\"first_time\": 0.0"), std::string::npos) << rep;
   EXPECT_NE(rep.find("\"last_time\": 0.2"), std::string::npos) << rep;
@@ -348,12 +354,8 @@ TEST_F(Cli, ParaViewFindsTheSurfaceClosed) {
           " --quiet --set time.end=0.15 --set time.frame_interval=0.15" + " --set surface.iso=0.5")
           .status,
       0);
-  const fs::path js = dir_ / "pv.json";
-  const Result pv =
-      run("flock /tmp/sph_pvpython.lock bash " + (tools / "pvpython").string() + " " +
-          (tools / "pvinspect.py").string() + " " + out.string() + " --json " + js.string());
-  ASSERT_EQ(pv.status, 0) << pv.out;
-  const std::string rep = slurp(js);
+  const std::string rep = pvinspect(tools, out);
+  ASSERT_FALSE(rep.empty());
   const std::size_t s = rep.find("\"surface.pvd\"");
   ASSERT_NE(s, std::string::npos) << rep;
   const std::string surf = rep.substr(s);
