@@ -61,6 +61,24 @@ void prepare_output_folder(const std::string& out) {
     throw sph::io::CaseError("-o " + out + ": the folder is not writable");
 }
 
+// A folder that holds another case's output (OUT/case.json names another scene) is refused
+// unless --force: a run replaces the frames it finds there.
+void check_not_another_case(const std::string& out, const sph::io::Case& c, bool force) {
+  const fs::path previous = fs::path(out) / "case.json";
+  std::error_code ec;
+  if (force || !fs::is_regular_file(previous, ec)) return;
+  std::string name;
+  try {
+    name = sph::io::load_case(previous).scene.name;
+  } catch (const sph::io::CaseError&) {
+    name = "(unreadable)";
+  }
+  if (name != c.scene.name)
+    throw sph::io::CaseError("-o " + out + ": holds the output of case \"" + name + "\", not \"" +
+                             c.scene.name +
+                             "\"; choose another folder, or --force to replace its frames");
+}
+
 // Refuses a scene that cannot fit in this machine's memory before allocating any of it.
 void check_memory(const sph::SceneDef& s) {
   // Measured by `sph info` on the dam break: 233 bytes per particle in the solver's buffers,
@@ -79,9 +97,10 @@ void check_memory(const sph::SceneDef& s) {
 }
 
 int cmd_run(const std::string& case_file, const std::string& out,
-            const std::vector<std::string>& sets, int threads, bool quiet) {
+            const std::vector<std::string>& sets, int threads, bool quiet, bool force) {
   const sph::io::Case c = sph::io::load_case(case_file, sets);
   check_memory(c.scene);
+  check_not_another_case(out, c, force);
   prepare_output_folder(out);
   sph::io::RunOptions o;
   o.out = out;
@@ -210,7 +229,7 @@ int main(int argc, char** argv) {
   std::string case_file, out = "out";
   std::vector<std::string> sets;
   int threads = omp_get_num_procs();
-  bool quiet = false;
+  bool quiet = false, force = false;
 
   CLI::App* run = app.add_subcommand("run", "simulate a case into an output folder");
   run->add_option("case", case_file, "case file (JSON)")->required();
@@ -220,6 +239,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   run->add_flag("--quiet", quiet, "print nothing but errors (the log still gets everything)");
+  run->add_flag("--force", force, "write into a folder that holds another case's output");
 
   CLI::App* info =
       app.add_subcommand("info", "resolved parameters, particle count, memory, dt limits");
@@ -247,7 +267,7 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*run) return cmd_run(case_file, out, sets, threads, quiet);
+    if (*run) return cmd_run(case_file, out, sets, threads, quiet, force);
     if (*info) return cmd_info(case_file, sets, threads);
     if (*surface) return cmd_surface(folder, sets, threads);
     if (*check) return cmd_check(folder);

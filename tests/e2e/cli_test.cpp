@@ -137,6 +137,25 @@ TEST_F(Cli, ARunRemovesTheFramesOfAnEarlierRunInItsFolder) {
   EXPECT_EQ(names, (std::set<std::string>{"000000.vtu", "000001.vtu", "000002.vtu", "notes.txt"}));
 }
 
+TEST_F(Cli, AnotherCasesFolderIsRefusedUnlessForced) {
+  const fs::path out = dir_ / "out";
+  ASSERT_EQ(
+      run(kSph + " run " + seed() + " -o " + out.string() + " --quiet --set time.end=0.1").status,
+      0);
+  const std::string frame = slurp(out / "particles/000001.vtp");
+  const std::string dam = (kSource / "cases/dam_break.json").string();
+  const Result r = run(kSph + " run " + dam + " -o " + out.string() + " --set time.end=0.01");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("holds the output of case \"seed_box\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--force"), std::string::npos) << r.out;
+  EXPECT_EQ(slurp(out / "particles/000001.vtp"), frame);  // untouched
+  EXPECT_EQ(run(kSph + " run " + dam + " -o " + out.string() +
+                " --quiet --force --set time.end=0.01 --set time.frame_interval=0.01")
+                .status,
+            0);
+  EXPECT_NE(slurp(out / "case.json").find("\"dam_break\""), std::string::npos);
+}
+
 TEST_F(Cli, RejectedRunDoesNotCreateTheOutputFolder) {
   const fs::path out = dir_ / "never";
   const Result r = run(kSph + " run " + seed() + " -o " + out.string() + " --set walls.damping=2");
