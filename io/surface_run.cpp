@@ -102,18 +102,6 @@ void require_surface_keys(const std::vector<std::string>& overrides) {
 }
 }  // namespace
 
-void apply_surface_overrides(const std::vector<std::string>& overrides, SurfaceDef& def,
-                             SurfaceOutputDef& output) {
-  require_surface_keys(overrides);
-  Case base;
-  base.surface_enabled = true;
-  base.surface = def;
-  base.surface_output = output;
-  const Case c = parse_case(resolved_json(base), "--set", overrides);
-  def = c.surface;
-  output = c.surface_output;
-}
-
 Case surface_settings(const fs::path& out, const std::vector<std::string>& overrides) {
   require_surface_keys(overrides);
   std::error_code ec;

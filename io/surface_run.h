@@ -21,12 +21,6 @@
 
 namespace sph::io {
 
-// Applies "surface.key=value" overrides (keys: the surface.* keys of the case file, e.g.
-// surface.iso=0.45, surface.extra_format=ply) to def and output, through the case loader's
-// checks. Throws CaseError naming the key, the value and what is allowed.
-void apply_surface_overrides(const std::vector<std::string>& overrides, SurfaceDef& def,
-                             SurfaceOutputDef& output);
-
 // One DataSet of a ParaView .pvd collection. file is relative to the .pvd's folder.
 struct PvdEntry {
   double time = 0;  // s

@@ -17,6 +17,7 @@
 
 #include "io/case.h"
 #include "io/vtk_io.h"
+#include "pvd_oracle.h"
 #include "solver/errors.h"
 #include "temp_dir.h"
 
@@ -25,6 +26,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::entries;
+using test::parse_pvd;
+using test::PvdEntry;
 using test::TempDir;
 
 // The seed scene's fluid with a small block: 5 x 10 x 5 = 250 particles. dt = 0.015 s does not
@@ -59,31 +62,6 @@ std::string frame_file(std::size_t k, const std::string& ext) {
   std::ostringstream s;
   s << "particles/" << std::setw(6) << std::setfill('0') << k << "." << ext;
   return s.str();
-}
-
-struct PvdEntry {
-  double time;
-  std::string file;
-};
-
-std::vector<PvdEntry> parse_pvd(const fs::path& file) {
-  vtkNew<vtkXMLDataParser> parser;
-  parser->SetFileName(file.c_str());
-  std::vector<PvdEntry> out;
-  if (parser->Parse() != 1) {
-    ADD_FAILURE() << file << " is not valid XML";
-    return out;
-  }
-  vtkXMLDataElement* collection = parser->GetRootElement()->FindNestedElementWithName("Collection");
-  if (!collection) {
-    ADD_FAILURE() << "no Collection in " << file;
-    return out;
-  }
-  for (int i = 0; i < collection->GetNumberOfNestedElements(); ++i) {
-    vtkXMLDataElement* e = collection->GetNestedElement(i);
-    out.push_back({std::strtod(e->GetAttribute("timestep"), nullptr), e->GetAttribute("file")});
-  }
-  return out;
 }
 
 RunReport run(const Case& c, const fs::path& out, int threads, std::ostream* console = nullptr) {
@@ -127,8 +105,8 @@ TEST(Run, WritesTheOutputFolder) {
   const std::vector<double> times = frame_times(c.scene.time);
   ASSERT_EQ(times.size(), 7u);  // 0, 0.05, ..., 0.3
 
-  EXPECT_EQ(entries(out),
-            (std::set<std::string>{"case.json", "log.txt", "particles", "particles.pvd", "view.py"}));
+  EXPECT_EQ(entries(out), (std::set<std::string>{"case.json", "log.txt", "particles",
+                                                 "particles.pvd", "view.py"}));
   std::set<std::string> frames;
   for (std::size_t k = 0; k < times.size(); ++k) frames.insert(frame_file(k, "vtp").substr(10));
   EXPECT_EQ(entries(out / "particles"), frames) << "one file per frame, nothing else";

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "pvd_oracle.h"
 #include "temp_dir.h"
 
 namespace sph::io {
@@ -31,6 +32,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::entries;
+using test::parse_pvd;
+using test::PvdEntry;
 using test::TempDir;
 
 // Silences VTK's error output (a failing writer or reader prints to stderr) for one scope.
@@ -312,47 +315,6 @@ TEST(VtkIo, WriteFileAtomic) {
 }
 
 // ---- .pvd collections -------------------------------------------------------------------------
-
-struct PvdEntry {
-  double time;
-  std::string file;
-};
-
-// Parses the .pvd as XML (with VTK's parser, as ParaView does) and returns its DataSets.
-std::vector<PvdEntry> parse_pvd(const fs::path& file) {
-  vtkNew<vtkXMLDataParser> parser;
-  parser->SetFileName(file.c_str());
-  EXPECT_EQ(parser->Parse(), 1) << file << " is not valid XML";
-  vtkXMLDataElement* root = parser->GetRootElement();
-  std::vector<PvdEntry> out;
-  if (!root) {
-    ADD_FAILURE() << "no root element";
-    return out;
-  }
-  EXPECT_STREQ(root->GetName(), "VTKFile");
-  EXPECT_STREQ(root->GetAttribute("type"), "Collection");
-  EXPECT_EQ(root->GetNumberOfNestedElements(), 1);
-  vtkXMLDataElement* collection = root->FindNestedElementWithName("Collection");
-  if (!collection) {
-    ADD_FAILURE() << "no Collection element";
-    return out;
-  }
-  for (int i = 0; i < collection->GetNumberOfNestedElements(); ++i) {
-    vtkXMLDataElement* e = collection->GetNestedElement(i);
-    EXPECT_STREQ(e->GetName(), "DataSet");
-    const char* t = e->GetAttribute("timestep");
-    const char* f = e->GetAttribute("file");
-    if (!t || !f) {
-      ADD_FAILURE() << "DataSet " << i << " lacks timestep or file";
-      continue;
-    }
-    char* end = nullptr;
-    const double time = std::strtod(t, &end);
-    EXPECT_EQ(*end, '\0') << "timestep \"" << t << "\" is not a plain number";
-    out.push_back({time, f});
-  }
-  return out;
-}
 
 TEST(Pvd, ListsEveryFrameAtItsTimeAfterEachWrite) {
   TempDir dir("pvd");

@@ -141,30 +141,27 @@ TEST(SurfaceSeries, CheckReportsABrokenFrame) {
 }
 
 TEST(SurfaceSeries, OverridesAndExtraFormats) {
-  SurfaceDef def;
-  io::SurfaceOutputDef output;
-  io::apply_surface_overrides(
-      {"surface.iso=0.45", "surface.smoothing_iterations=5", "surface.extra_format=ply",
-       "surface.format=vtu", "surface.volume=density", "surface.compress=false"},
-      def, output);
+  const fs::path out = fresh_dir("extra");
+  write_series(out);
+  const io::Case settings = io::surface_settings(
+      out, {"surface.iso=0.45", "surface.smoothing_iterations=5", "surface.extra_format=ply",
+            "surface.format=vtu", "surface.volume=density", "surface.compress=false"});
+  const SurfaceDef& def = settings.surface;
+  const io::SurfaceOutputDef& output = settings.surface_output;
   EXPECT_EQ(def.iso, 0.45f);
   EXPECT_EQ(def.smoothing_iterations, 5);
   EXPECT_EQ(def.volume, "density");
   EXPECT_EQ(output.extra_format, "ply");
   EXPECT_FALSE(output.compress);
 
-  const fs::path out = fresh_dir("extra");
-  write_series(out);
   io::surface_series(out, def, 1, nullptr, output);
   EXPECT_TRUE(fs::exists(out / "surface/000001.vtu"));
   EXPECT_TRUE(fs::exists(out / "surface/000001.ply"));
   EXPECT_EQ(io::read_pvd(out / "surface.pvd")[1].file, "surface/000001.vtu");
 
   auto rejects = [&](const std::string& o, const std::string& says) {
-    SurfaceDef d;
-    io::SurfaceOutputDef od;
     try {
-      io::apply_surface_overrides({o}, d, od);
+      io::surface_settings(out, {o});
       ADD_FAILURE() << o << " accepted";
     } catch (const io::CaseError& e) {
       EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
