@@ -3,9 +3,11 @@
 // the resolved values back out.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "solver/shapes.h"
 #include "solver/vec3.h"
 
 namespace sph {
@@ -49,6 +51,21 @@ struct TimeDef {
   double frame_interval = 0.02;  // simulated time between written frames, s (50 frames/s)
 };
 
+// A solid obstacle inside the domain (solver/shapes.h). The case loader fills in the parameters of
+// its type and builds `shape`; the solver uses only `shape`.
+struct ObstacleDef {
+  std::string type;  // "box", "sphere", "cylinder" or "mesh"
+  Box box;           // box: its corners, m
+  Vec3 centre;       // sphere: centre; cylinder: centre of the base disc, m
+  float radius = 0;  // sphere, cylinder, m
+  Vec3 axis{0, 1, 0};  // cylinder: unit axis
+  float height = 0;    // cylinder, m
+  std::string file;    // mesh: .stl/.obj/.ply path, resolved against the case file's folder
+  float scale = 1;     // mesh: uniform scale applied first, then translate
+  Vec3 translate;      // mesh, m
+  std::shared_ptr<const Shape> shape;
+};
+
 struct SceneDef {
   std::string name = "unnamed";
   // The box the fluid lives in, m. Its faces are the walls.
@@ -64,6 +81,7 @@ struct SceneDef {
   // and pressure are too low, and the fluid above squeezes them into a dense layer that slides
   // along the wall. Off reproduces the seed's walls exactly.
   bool wall_density = true;
+  std::vector<ObstacleDef> obstacles;
   TimeDef time;
 };
 
