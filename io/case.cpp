@@ -83,6 +83,16 @@ void describe(V& v, Case& c) {
             "p = max(0, k (rho - rho0)); false: Mueller's law exactly");
   v.number("fluid.particle_mass", s.fluid.particle_mass, "kg", Range{0, 1e9},
            "mass of one particle; 0 = the lattice at spacing has rho0");
+  v.text("fluid.equation_of_state", s.fluid.equation_of_state, {"muller", "tait"},
+         "muller: p = k (rho - rho0); tait: p = B ((rho/rho0)^7 - 1)");
+  v.number("fluid.sound_speed", s.fluid.sound_speed, "m/s", Range{0, 1e6},
+           "Tait's c0 (B = rho0 c0^2 / 7); 0 = 10 x the scene's top speed");
+  v.text("fluid.pressure_force", s.fluid.pressure_force, {"average", "symmetric"},
+         "(p_i + p_j) / (2 rho_i rho_j) or p_i / rho_i^2 + p_j / rho_j^2");
+  v.text("fluid.viscosity_model", s.fluid.viscosity_model, {"muller", "monaghan"},
+         "Mueller's Laplacian (uses viscosity) or Monaghan's artificial");
+  v.number("fluid.artificial_viscosity", s.fluid.artificial_viscosity, "1", Range{0, 10},
+           "alpha of Monaghan's artificial viscosity (0.01 - 0.1)");
   v.number("particles.spacing", s.particles.spacing, "m", open_lo(0, 1e5),
            "initial lattice spacing of the fluid blocks");
   v.number("particles.radius", s.particles.radius, "m", Range{0, 1e5},
@@ -96,10 +106,25 @@ void describe(V& v, Case& c) {
   v.number("walls.damping", s.wall_damping, "1", Range{0, 1},
            "fraction of the normal speed a wall reflects");
   v.boolean("walls.density", s.wall_density, "count walls as fluid at rho0 in the density sum");
+  v.boolean("walls.particles", s.wall_particles,
+            "boundary particles on the walls (Akinci 2012); replaces walls.density");
+  v.emitters("emitters", s.emitters, "nozzles that add fluid");
   v.number("time.dt", s.time.dt, "s", open_lo(0, 1e3), "fixed time step");
   v.number("time.end", s.time.end, "s", Range{0, 1e7}, "simulated end time");
   v.number("time.frame_interval", s.time.frame_interval, "s", open_lo(0, 1e7),
            "simulated time between written frames");
+  v.boolean("time.adaptive", s.time.adaptive,
+            "steps of safety x min(CFL, viscous, force limit), at most dt");
+  v.number("time.safety", s.time.safety, "1", Range{0, 1, true, false},
+           "fraction of the stable step taken when adaptive");
+  v.text("time.integrator", s.time.integrator, {"trapezoid", "leapfrog"},
+         "the seed's update, or kick-drift-kick leap-frog");
+  if (v.section("surface_tension", s.surface_tension.enabled)) {
+    v.number("surface_tension.coefficient", s.surface_tension.coefficient, "N/m", Range{0, 1e6},
+             "sigma of Mueller's colour-field force (water 0.0728)");
+    v.number("surface_tension.threshold", s.surface_tension.threshold, "1", Range{0, 1e3},
+             "|grad c| above threshold / h marks the surface");
+  }
   v.text("output.format", c.output.format, {"vtp", "vtu"}, "particle file format");
   v.boolean("output.compress", c.output.compress, "zlib-compress the binary arrays");
   // Lengths of the surface are in particle spacings s (surface/reconstruct.h says what each
@@ -221,6 +246,55 @@ class Reader {
     }
   }
 
+  void emitters(const std::string& key, std::vector<EmitterDef>& out, const char*) {
+    const json* j = find(key);
+    if (!j) return;
+    static const char* kShape =
+        "{\"position\": [x, y, z], \"direction\": [x, y, z], \"speed\": v, \"radius\": r, "
+        "\"rate\": q, \"start\": t0, \"stop\": t1}";
+    if (!j->is_array()) fail(key + " must be an array of " + kShape + ", got " + type_name(*j));
+    out.clear();
+    for (std::size_t i = 0; i < j->size(); ++i) {
+      const std::string k = key + "[" + std::to_string(i) + "]";
+      const json& e = (*j)[i];
+      if (!e.is_object()) fail(k + " must be an object " + kShape);
+      EmitterDef d;
+      for (const auto& [name, value] : e.items()) {
+        const std::string f = k + "." + name;
+        auto number = [&](double lo, double hi, bool lo_open, const char* unit) {
+          if (!value.is_number())
+            fail(f + " must be a number (" + unit + "), got " + type_name(value) + " " +
+                 show(value));
+          check_range(f, value.get<double>(), unit, Range{lo, hi, lo_open, false});
+          return value.get<double>();
+        };
+        if (name == "position")
+          d.position = read_vec3(f, value, "m", Range{-1e7, 1e7});
+        else if (name == "direction")
+          d.direction = read_vec3(f, value, "1", Range{-1e7, 1e7});
+        else if (name == "speed")
+          d.speed = float(number(0, 1e5, true, "m/s"));
+        else if (name == "radius")
+          d.radius = float(number(0, 1e5, true, "m"));
+        else if (name == "rate")
+          d.rate = number(0, 1e9, false, "m^3/s");
+        else if (name == "start")
+          d.start = number(0, 1e7, false, "s");
+        else if (name == "stop")
+          d.stop = number(0, 1e30, false, "s");
+        else
+          fail("unknown key " + f +
+               ": an emitter has \"position\", \"direction\", \"speed\", \"radius\", "
+               "\"rate\", \"start\" and \"stop\"");
+      }
+      if (!e.contains("position")) fail(k + " needs a \"position\" [x, y, z] (m)");
+      if (length(d.direction) == 0.0f) fail(k + ".direction must not be [0, 0, 0]");
+      if (!(d.start < d.stop))
+        fail(k + ": start = " + num(d.start) + " s must be below stop = " + num(d.stop) + " s");
+      out.push_back(d);
+    }
+  }
+
   const std::set<std::string>& known() const { return known_; }
   // Messages start with the key path they are about: when a --set gave that key, name it.
   [[noreturn]] void fail(const std::string& what) const {
@@ -297,6 +371,7 @@ struct KeyCollector {
   void boxes(const std::string& k, std::vector<Box>&, const char*, const char*) {
     keys.push_back(k);
   }
+  void emitters(const std::string& k, std::vector<EmitterDef>&, const char*) { keys.push_back(k); }
   bool section(const std::string&, bool&) { return true; }
 };
 
@@ -470,6 +545,18 @@ void check_consistency(const Case& c, const Reader& r) {
              " m is too small for the solver's single-precision kernels: allowed >= 1e-4 m "
              "(scale the scene up, e.g. millimetres as metres)");
   }
+  for (std::size_t i = 0; i < s.emitters.size(); ++i) {
+    const EmitterDef& e = s.emitters[i];
+    if (!s.domain.contains(e.position))
+      r.fail("emitters[" + std::to_string(i) + "].position = [" + Reader::num(e.position.x) + ", " +
+             Reader::num(e.position.y) + ", " + Reader::num(e.position.z) +
+             "] is outside the domain: an emitter must lie within it");
+  }
+  if (s.fluid.equation_of_state == "tait" && s.fluid.sound_speed == 0.0f &&
+      expected_max_speed(s) <= 0.0)
+    r.fail(
+        "fluid.sound_speed = 0 asks for Tait's c0 from the scene's top speed, but this scene "
+        "has no gravity, initial velocity or emitter to set one: give fluid.sound_speed (m/s)");
   if (c.surface_enabled) {
     try {
       validate(c.surface);
@@ -513,6 +600,19 @@ class Writer {
     for (const Box& b : v)
       a.push_back({{"min", {clean(b.min.x), clean(b.min.y), clean(b.min.z)}},
                    {"max", {clean(b.max.x), clean(b.max.y), clean(b.max.z)}}});
+    at(k) = a;
+  }
+  void emitters(const std::string& k, std::vector<EmitterDef>& v, const char*) {
+    json a = json::array();
+    for (const EmitterDef& e : v)
+      a.push_back(
+          {{"position", {clean(e.position.x), clean(e.position.y), clean(e.position.z)}},
+           {"direction", {clean(e.direction.x), clean(e.direction.y), clean(e.direction.z)}},
+           {"speed", clean(e.speed)},
+           {"radius", clean(e.radius)},
+           {"rate", e.rate},
+           {"start", e.start},
+           {"stop", e.stop}});
     at(k) = a;
   }
 
@@ -559,6 +659,19 @@ class Describer {
     line(k, std::to_string(v.size()) + " block(s)", unit, "", doc);
     for (std::size_t i = 0; i < v.size(); ++i)
       line(k + "[" + std::to_string(i) + "]", vec(v[i].min) + " .. " + vec(v[i].max), unit, "", "");
+  }
+  void emitters(const std::string& k, std::vector<EmitterDef>& v, const char* doc) {
+    line(k, std::to_string(v.size()) + " emitter(s)", "", "", doc);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const EmitterDef& e = v[i];
+      std::ostringstream d;
+      d << "at [" << Reader::num(e.position.x) << ", " << Reader::num(e.position.y) << ", "
+        << Reader::num(e.position.z) << "] towards [" << Reader::num(e.direction.x) << ", "
+        << Reader::num(e.direction.y) << ", " << Reader::num(e.direction.z) << "], "
+        << Reader::num(e.speed) << " m/s, radius " << Reader::num(e.radius) << " m, t "
+        << Reader::num(e.start) << " .. " << Reader::num(e.stop) << " s";
+      line(k + "[" + std::to_string(i) + "]", d.str(), "", "", "");
+    }
   }
 
  private:

@@ -281,6 +281,19 @@ RunReport run_case(const Case& c, const RunOptions& o) {
            part("density", p.density) + ", " + part("forces", p.forces) + ", " +
            part("integration", p.integration) + ", " + part("output", rep.output_seconds) +
            (c.surface_enabled ? ", " + part("surface", rep.surface_seconds) : std::string()));
+  {
+    // What each declared model cost (the passes that evaluate it); undeclared ones never ran.
+    std::string models;
+    const ModelStats& ms = sim.model_stats();
+    for (int k = 0; k < int(Model::kCount); ++k)
+      if (ms.evaluations[k] > 0)
+        models += (models.empty() ? "" : ", ") + std::string(model_name(Model(k))) + " " +
+                  fixed(ms.seconds[k], 2) + " s";
+    log.line("models: " + models);
+    if (sim.emitted_particles() > 0)
+      log.line("emitters added " + std::to_string(sim.emitted_particles()) + " particles (" +
+               std::to_string(sim.particles().size()) + " at the end)");
+  }
   if (c.surface_enabled)
     log.line("surface: " + std::to_string(rep.frames) + " frames, " +
              std::to_string(rep.surface_triangles) + " triangles -> " +

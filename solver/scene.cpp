@@ -1,5 +1,6 @@
 #include "solver/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "solver/kernels.h"
@@ -20,7 +21,62 @@ double lattice_density_sum(double spacing, double support_radius) {
   return sum;
 }
 
+double expected_max_speed(const SceneDef& scene) {
+  const double g = length(scene.gravity);
+  double v = length(scene.particles.initial_velocity);
+  if (g > 0) {
+    const Vec3 up = scene.gravity * (-1.0f / static_cast<float>(g));
+    // The floor: the lowest corner of the domain along gravity.
+    double floor = 1e300, top = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 p{(c & 1 ? scene.domain.max : scene.domain.min).x,
+                   (c & 2 ? scene.domain.max : scene.domain.min).y,
+                   (c & 4 ? scene.domain.max : scene.domain.min).z};
+      floor = std::min(floor, double(dot(p, up)));
+    }
+    for (const Box& b : scene.particles.blocks)
+      for (int c = 0; c < 8; ++c) {
+        const Vec3 p{(c & 1 ? b.max : b.min).x, (c & 2 ? b.max : b.min).y,
+                     (c & 4 ? b.max : b.min).z};
+        top = std::max(top, double(dot(p, up)));
+      }
+    for (const EmitterDef& e : scene.emitters) top = std::max(top, double(dot(e.position, up)));
+    if (top > floor) v = std::max(v, std::sqrt(2.0 * g * (top - floor)));
+  }
+  for (const EmitterDef& e : scene.emitters) v = std::max(v, double(e.speed));
+  return v;
+}
+
+double sound_speed(const SceneDef& scene) {
+  return scene.fluid.equation_of_state == "tait" ? double(scene.fluid.sound_speed)
+                                                 : std::sqrt(double(scene.fluid.stiffness));
+}
+
+std::vector<Vec3> emitter_disc(const EmitterDef& e, float spacing) {
+  // Two unit vectors normal to the direction.
+  const Vec3 d = e.direction;
+  const Vec3 helper = std::abs(d.x) < 0.9f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+  Vec3 u = helper - d * dot(helper, d);
+  u = u / length(u);
+  const Vec3 w{d.y * u.z - d.z * u.y, d.z * u.x - d.x * u.z, d.x * u.y - d.y * u.x};
+  std::vector<Vec3> out;
+  const long n = static_cast<long>(std::floor(e.radius / spacing)) + 1;
+  for (long j = -n; j <= n; ++j)
+    for (long i = -n; i <= n; ++i) {
+      const float a = float(i) * spacing, b = float(j) * spacing;
+      if (a * a + b * b <= e.radius * e.radius) out.push_back(u * a + w * b);
+    }
+  return out;
+}
+
 void resolve(SceneDef& scene) {
+  for (EmitterDef& e : scene.emitters) {
+    const float l = length(e.direction);
+    if (l > 0) e.direction = e.direction / l;
+  }
+  if (scene.fluid.equation_of_state == "tait" && scene.fluid.sound_speed <= 0.0f)
+    scene.fluid.sound_speed = static_cast<float>(10.0 * expected_max_speed(scene));
+  if (scene.wall_particles) scene.wall_density = false;
   if (scene.fluid.particle_mass <= 0.0f) {
     // The mass that gives the bulk of the initial lattice exactly the rest density, so a fluid
     // block starts at rest instead of with a pressure offset (rho0 s^3 is 1% heavy at h = 2 s).

@@ -29,6 +29,50 @@ struct FluidDef {
   // Mass of one particle, kg. 0 = derived: the mass for which the bulk of the initial lattice has
   // exactly rest_density (about rest_density * spacing^3; resolve() fills it in).
   float particle_mass = 0.0f;
+
+  // Equation of state:
+  //   "muller": p = k (rho - rho0), Müller et al. 2003 (the seed's);
+  //   "tait":   p = B ((rho / rho0)^7 - 1), B = rho0 c0^2 / 7 (Becker & Teschner, "Weakly
+  //             compressible SPH for free surface flows", SCA 2007; after Monaghan 1994).
+  std::string equation_of_state = "muller";
+  // Tait's speed of sound c0, m/s. 0 = derived: 10 times the fastest speed the scene can reach
+  // (free fall over the fluid's height, the initial and emitter speeds), so that density varies
+  // by about 1% (Mach 0.1). resolve() fills it in.
+  float sound_speed = 0.0f;
+  // Pressure force:
+  //   "average":   a_i = -sum_j m (p_i + p_j) / (2 rho_i rho_j) grad W   (Müller 2003, the seed's)
+  //   "symmetric": a_i = -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W (Monaghan 1992)
+  std::string pressure_force = "average";
+  // Viscosity:
+  //   "muller":   mu sum_j m (v_j - v_i) / (rho_i rho_j) lap W_visc   (Müller 2003, the seed's)
+  //   "monaghan": artificial viscosity Pi_ij = -alpha c l (v_ij . x_ij) / (rho_ij (r^2 + 0.01 l^2))
+  //               for approaching pairs (Monaghan, "Smoothed particle hydrodynamics", Annu. Rev.
+  //               Astron. Astrophys. 1992), l = h / 2 the smoothing length, c the sound speed.
+  std::string viscosity_model = "muller";
+  // alpha of Monaghan's artificial viscosity, 1. Typical 0.01 to 0.1.
+  float artificial_viscosity = 0.05f;
+};
+
+// Müller 2003's surface tension (section 4.4): the colour field c = sum_j m / rho_j W_poly6, its
+// normal n = grad c, and the force density f = -sigma lap(c) n / |n| where |n| > threshold / h.
+// Only scenes with a "surface_tension" block compute it.
+struct SurfaceTensionDef {
+  bool enabled = false;
+  float coefficient = 0.0728f;  // sigma, N/m (water-air: 0.0728)
+  float threshold = 0.1f;       // |n| threshold times h, 1 (Müller's l, made resolution-free)
+};
+
+// A nozzle that adds fluid: discs of particles on a square lattice of the particle spacing, in
+// the plane through `position` normal to `direction`, within `radius`, moving at `speed`.
+struct EmitterDef {
+  Vec3 position;             // nozzle centre, m
+  Vec3 direction{0, -1, 0};  // unit direction of the jet (normalised by resolve())
+  float speed = 1.0f;        // m/s
+  float radius = 0.01f;      // m
+  // Volume flow, m^3/s. 0 = speed * (the disc's particle count * spacing^2): one disc every
+  // spacing / speed seconds, particles one spacing apart along the jet too.
+  double rate = 0.0;
+  double start = 0.0, stop = 1e30;  // active from start to stop, s
 };
 
 struct ParticlesDef {
@@ -46,18 +90,27 @@ struct ParticlesDef {
 };
 
 struct TimeDef {
-  double dt = 0.0005;            // fixed time step, s
+  // Fixed time step, s; with adaptive stepping the largest step taken.
+  double dt = 0.0005;
   double end = 1.0;              // simulated end time, s
   double frame_interval = 0.02;  // simulated time between written frames, s (50 frames/s)
+  // Adaptive stepping: each step takes safety * min(CFL, viscous, force limit) (StepLimits in
+  // solver/simulation.h gives the factors), at most dt.
+  bool adaptive = false;
+  double safety = 1.0;  // 1
+  // "trapezoid": v' = v + a dt, x' = x + (v + v') dt / 2 (the seed's);
+  // "leapfrog":  kick-drift-kick, v += a dt/2, x += v dt, a' = a(x', v), v += a' dt/2
+  //              (symplectic, second order; one force evaluation per step).
+  std::string integrator = "trapezoid";
 };
 
 // A solid obstacle inside the domain (solver/shapes.h). The case loader fills in the parameters of
 // its type and builds `shape`; the solver uses only `shape`.
 struct ObstacleDef {
-  std::string type;  // "box", "sphere", "cylinder" or "mesh"
-  Box box;           // box: its corners, m
-  Vec3 centre;       // sphere: centre; cylinder: centre of the base disc, m
-  float radius = 0;  // sphere, cylinder, m
+  std::string type;    // "box", "sphere", "cylinder" or "mesh"
+  Box box;             // box: its corners, m
+  Vec3 centre;         // sphere: centre; cylinder: centre of the base disc, m
+  float radius = 0;    // sphere, cylinder, m
   Vec3 axis{0, 1, 0};  // cylinder: unit axis
   float height = 0;    // cylinder, m
   std::string file;    // mesh: .stl/.obj/.ply path, resolved against the case file's folder
@@ -81,15 +134,31 @@ struct SceneDef {
   // and pressure are too low, and the fluid above squeezes them into a dense layer that slides
   // along the wall. Off reproduces the seed's walls exactly.
   bool wall_density = true;
+  // Boundary particles on the walls (Akinci et al. 2012, solver/simulation.h): the walls push
+  // back through pressure. Replaces wall_density (resolve() turns that off).
+  bool wall_particles = false;
   std::vector<ObstacleDef> obstacles;
+  std::vector<EmitterDef> emitters;
+  SurfaceTensionDef surface_tension;
   TimeDef time;
 };
 
-// Fills in derived values (particle mass from density, spacing and h). Idempotent.
+// Fills in derived values (particle mass from density, spacing and h; Tait's sound speed;
+// emitter directions; wall_density off under wall_particles). Idempotent.
 void resolve(SceneDef& scene);
 
 // sum_j W_poly6(x_j) over an infinite cubic lattice of the given spacing (1/m^3).
 double lattice_density_sum(double spacing, double support_radius);
+
+// The fastest speed the scene is expected to reach, m/s: free fall from the top of the fluid
+// (blocks and emitters) to the domain's floor, the initial speed, the emitters' speeds.
+double expected_max_speed(const SceneDef& scene);
+
+// The speed of sound of the scene's equation of state, m/s: sqrt(k) for Müller's, c0 for Tait's.
+double sound_speed(const SceneDef& scene);
+
+// Lattice points of one emitter's disc, relative to its centre, m.
+std::vector<Vec3> emitter_disc(const EmitterDef& e, float spacing);
 
 // Lattice points of the scene's fluid blocks, in block order, x fastest.
 std::vector<Vec3> initial_positions(const SceneDef& scene);

@@ -1,3 +1,4 @@
+
 #include "solver/simulation.h"
 
 #include <omp.h>
@@ -15,18 +16,31 @@
 namespace sph {
 
 namespace {
-class Stopwatch {
- public:
-  explicit Stopwatch(double& sink) : sink_(sink), t0_(std::chrono::steady_clock::now()) {}
-  ~Stopwatch() {
-    sink_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-  }
-
- private:
-  double& sink_;
-  std::chrono::steady_clock::time_point t0_;
-};
+using SteadyClock = std::chrono::steady_clock;
+double seconds_since(SteadyClock::time_point t0) {
+  return std::chrono::duration<double>(SteadyClock::now() - t0).count();
+}
 }  // namespace
+
+const char* model_name(Model m) {
+  static constexpr const char* names[] = {"muller pressure (eos)",
+                                          "tait pressure (eos)",
+                                          "average pressure force",
+                                          "symmetric pressure force",
+                                          "muller viscosity",
+                                          "monaghan viscosity",
+                                          "surface tension",
+                                          "wall density",
+                                          "boundary particles",
+                                          "obstacle guard",
+                                          "emitters",
+                                          "fixed step",
+                                          "adaptive step",
+                                          "trapezoid integrator",
+                                          "leapfrog integrator"};
+  static_assert(std::size(names) == std::size_t(Model::kCount));
+  return names[int(m)];
+}
 
 double StepLimits::min() const {
   return std::min({cfl, viscous, force});
@@ -41,14 +55,90 @@ Simulation::Simulation(const SceneDef& scene, int threads)
     : scene_(scene),
       kernels_(scene.particles.support_radius),
       grid_(scene.particles.support_radius),
-      threads_(std::max(1, threads)) {
+      threads_(std::max(1, threads)),
+      bgrid_(scene.particles.support_radius) {
   resolve(scene_);
-  for (const Vec3& x : initial_positions(scene_))
-    particles_.add(x, scene_.particles.initial_velocity);
+  const FluidDef& f = scene_.fluid;
+  tait_ = f.equation_of_state == "tait";
+  symmetric_ = f.pressure_force == "symmetric";
+  monaghan_ = f.viscosity_model == "monaghan";
+  tension_ = scene_.surface_tension.enabled;
+  leapfrog_ = scene_.time.integrator == "leapfrog";
+  sound_speed_ = sound_speed(scene_);
+  // Fluid lattice points within a spacing of an obstacle (or inside it) are left out: the
+  // obstacle's boundary particles stand in for them.
+  for (const Vec3& x : initial_positions(scene_)) {
+    bool blocked = false;
+    for (const ObstacleDef& o : scene_.obstacles)
+      blocked =
+          blocked || (o.shape && o.shape->signed_distance(x, nullptr) < scene_.particles.spacing);
+    if (!blocked) particles_.add(x, scene_.particles.initial_velocity);
+  }
+  for (const EmitterDef& e : scene_.emitters) {
+    disc_points_.push_back(emitter_disc(e, scene_.particles.spacing));
+    discs_.push_back(0);
+  }
+  sample_boundary();
+}
+
+void Simulation::sample_boundary() {
+  const float s = scene_.particles.spacing;
+  std::vector<Vec3> pts;
+  // Walls: layers of the fluid's own lattice continued outside the domain (at s/2, 3s/2, ... out
+  // to the support radius), so a fluid particle at a wall has exactly the neighbours it would
+  // have inside the fluid. Each stands for one fluid particle: psi = m.
+  std::size_t wall_samples = 0;
+  if (scene_.wall_particles) {
+    const int layers = std::max(1, int(std::ceil(kernels_.h / s - 1e-4f)) - 1);
+    for (int l = 0; l < layers; ++l) {
+      const float d = (float(l) + 0.5f) * s;
+      const Vec3 off{d, d, d};
+      for (const Vec3& x :
+           make_box({scene_.domain.min - off, scene_.domain.max + off})->sample_surface(s))
+        pts.push_back(x);
+    }
+    wall_samples = pts.size();
+  }
+  for (const ObstacleDef& o : scene_.obstacles)
+    if (o.shape)
+      for (const Vec3& x : o.shape->sample_surface(s)) pts.push_back(x);
+  if (pts.empty()) return;
+  std::vector<char> is_wall(pts.size());
+  for (std::size_t k = 0; k < wall_samples; ++k) is_wall[k] = 1;
+  bgrid_.build(pts);
+  bx_.resize(pts.size());
+  std::vector<char> wall(pts.size());
+  const auto order = bgrid_.order();
+  for (std::size_t k = 0; k < pts.size(); ++k) bx_[k] = pts[order[k]], wall[k] = is_wall[order[k]];
+  bgrid_.mark_reordered();
+  // Obstacles: one layer on the surface, psi_b = gamma rho0 / sum_k W(x_b - x_k) over the
+  // boundary particles k near b (Akinci et al. 2012), so that denser sampling gives each sample
+  // less weight. gamma makes a flat layer at the particle spacing weigh what one layer of the
+  // fluid's lattice does: gamma = (sum of W over a square lattice) / (sum over a cubic lattice);
+  // Akinci's gamma = 1 treats the layer as a volume and over-weights it (1.6x at h = 2 s).
+  const long reach = long(std::ceil(kernels_.h / s));
+  double planar = 0;
+  for (long i = -reach; i <= reach; ++i)
+    for (long j = -reach; j <= reach; ++j)
+      planar += kernels_.poly6(float(double(i * i + j * j) * s * s));
+  const double gamma = planar * scene_.fluid.particle_mass / scene_.fluid.rest_density;
+  bpsi_.resize(bx_.size());
+  const float rho0 = scene_.fluid.rest_density;
+  for (std::size_t b = 0; b < bx_.size(); ++b) {
+    if (wall[b]) {
+      bpsi_[b] = scene_.fluid.particle_mass;
+      continue;
+    }
+    double sum = 0;
+    bgrid_.for_each_run(bx_[b], [&](uint32_t lo, uint32_t hi) {
+      for (uint32_t k = lo; k < hi; ++k) sum += kernels_.poly6(length2(bx_[b] - bx_[k]));
+    });
+    bpsi_[b] = static_cast<float>(gamma * rho0 / sum);
+  }
 }
 
 void Simulation::find_neighbours() {
-  Stopwatch sw(times_.neighbours);
+  const auto t0 = SteadyClock::now();
   grid_.build(particles_.position);
   // Reordering every step keeps each cell's particles contiguous, so the 27-cell scans below
   // read 9 contiguous runs: worth more than the O(n) gather it costs (see bench/).
@@ -62,18 +152,15 @@ void Simulation::find_neighbours() {
     px_[i] = x.x, py_[i] = x.y, pz_[i] = x.z;
     vx_[i] = v.x, vy_[i] = v.y, vz_[i] = v.z;
   }
+  times_.neighbours += seconds_since(t0);
 }
 
 void Simulation::compute_density() {
-  Stopwatch sw(times_.density);
+  const auto t0 = SteadyClock::now();
   const std::size_t n = particles_.size();
   const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
   float* rho = particles_.density.data();
-  float* p = particles_.pressure.data();
   const float m = scene_.fluid.particle_mass, h2 = kernels_.h2, c = kernels_.poly6_constant();
-  const float k = scene_.fluid.stiffness, rho0 = scene_.fluid.rest_density;
-  const float p_min =
-      scene_.fluid.clamp_negative_pressure ? 0.0f : -std::numeric_limits<float>::max();
   const bool wall_density = scene_.wall_density;
   // Work is cut into chunks of particles, each with its own neighbour buffer. What a particle
   // computes does not depend on the chunk or the thread that runs it.
@@ -114,10 +201,67 @@ void Simulation::compute_density() {
       }
       used = static_cast<std::size_t>(out - list.data());
       rho[i] = m * c * sum + (wall_density ? wall_density_(xi, yi, zi) : 0.0f);
-      p[i] = std::max(k * (rho[i] - rho0), p_min);
     }
     nb_end_[q] = static_cast<uint32_t>(used);
   }
+  const double sec = seconds_since(t0);
+  times_.density += sec;
+  if (wall_density) count(Model::WallDensity, sec, int64_t(n));
+}
+
+void Simulation::add_boundary_density() {
+  const auto t0 = SteadyClock::now();
+  const long n = static_cast<long>(particles_.size());
+  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  float* rho = particles_.density.data();
+  const float h2 = kernels_.h2, c = kernels_.poly6_constant();
+  const Vec3* bx = bx_.data();
+  const float* psi = bpsi_.data();
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) if (n > 4096)
+  for (long i = 0; i < n; ++i) {
+    const Vec3 xi{px[i], py[i], pz[i]};
+    uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
+    const int runs = bgrid_.runs(xi, rb, re);
+    float sum = 0.0f;
+    for (int r = 0; r < runs; ++r)
+      for (uint32_t b = rb[r]; b < re[r]; ++b) {
+        const float d = h2 - length2(xi - bx[b]);
+        if (d > 0.0f) sum += psi[b] * d * d * d;
+      }
+    rho[i] += c * sum;
+  }
+  const double sec = seconds_since(t0);
+  times_.density += sec;
+  count(Model::BoundaryParticles, sec, n);
+}
+
+void Simulation::compute_pressure() {
+  const auto t0 = SteadyClock::now();
+  const long n = static_cast<long>(particles_.size());
+  const float* rho = particles_.density.data();
+  float* p = particles_.pressure.data();
+  const float rho0 = scene_.fluid.rest_density, inv_rho0 = 1.0f / rho0;
+  const float k = scene_.fluid.stiffness;
+  const float c0 = scene_.fluid.sound_speed, b = rho0 * c0 * c0 / 7.0f;
+  const float p_min =
+      scene_.fluid.clamp_negative_pressure ? 0.0f : -std::numeric_limits<float>::max();
+  if (tait_) {
+#pragma omp parallel for simd num_threads(threads_) if (n > 16384)
+    for (long i = 0; i < n; ++i) {
+      const float x = rho[i] * inv_rho0, x2 = x * x, x4 = x2 * x2;
+      p[i] = std::max(b * (x4 * x2 * x - 1.0f), p_min);
+    }
+  } else {
+#pragma omp parallel for simd num_threads(threads_) if (n > 16384)
+    for (long i = 0; i < n; ++i) p[i] = std::max(k * (rho[i] - rho0), p_min);
+  }
+  if (symmetric_) {
+    q_.resize(std::size_t(n));
+    for (long i = 0; i < n; ++i) q_[i] = p[i] / (rho[i] * rho[i]);
+  }
+  const double sec = seconds_since(t0);
+  times_.density += sec;
+  count(tait_ ? Model::TaitPressure : Model::MullerPressure, sec, n);
 }
 
 float Simulation::wall_density_(float x, float y, float z) const {
@@ -139,18 +283,27 @@ float Simulation::wall_density_(float x, float y, float z) const {
   return scene_.fluid.rest_density * sum;
 }
 
+template <bool Symmetric, bool Monaghan, bool Tension>
 void Simulation::compute_accelerations() {
-  Stopwatch sw(times_.forces);
+  const auto t0 = SteadyClock::now();
   const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
   const float *vx = vx_.data(), *vy = vy_.data(), *vz = vz_.data();
   const float* rho = particles_.density.data();
   const float* p = particles_.pressure.data();
+  const float* q = q_.data();
   const int32_t* id = particles_.id.data();
   Vec3* acc = particles_.acceleration.data();
-  const float m = scene_.fluid.particle_mass, h = kernels_.h;
+  const float m = scene_.fluid.particle_mass, h = kernels_.h, h2 = kernels_.h2;
   const float mu = scene_.fluid.viscosity;
   // grad W_spiky = -3 c (h - r)^2 r_hat and lap W_visc = 3 c (h - r), c = 15 / (pi h^6).
   const float c3 = 3.0f * kernels_.spiky_constant();
+  // Monaghan: alpha c l with l = h / 2 the smoothing length, and his 0.01 l^2 softening.
+  const float alpha_c_l = scene_.fluid.artificial_viscosity * float(sound_speed_) * 0.5f * h;
+  const float eps2 = 0.01f * 0.25f * h2;
+  // Surface tension: grad and Laplacian of poly6, c6 = 315 / (64 pi h^9).
+  const float c6 = kernels_.poly6_constant();
+  const float sigma = scene_.surface_tension.coefficient;
+  const float n_min = scene_.surface_tension.threshold / h;
   const float tiny2 = 1e-12f * kernels_.h2;
   const Vec3 g = scene_.gravity;
   // Coincident particles have no separation direction: push them apart along a fixed axis,
@@ -158,19 +311,29 @@ void Simulation::compute_accelerations() {
   const float ex = 1.0f / std::sqrt(14.0f), ey = 2.0f * ex, ez = 3.0f * ex;
   const std::size_t chunks = nb_.size();
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (chunks > 1)
-  for (std::size_t q = 0; q < chunks; ++q) {
-    const uint32_t* list = nb_[q].data();
-    const uint32_t last = chunk_start_[q + 1];
-    for (uint32_t i = chunk_start_[q]; i < last; ++i) {
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const uint32_t* list = nb_[c].data();
+    const uint32_t last = chunk_start_[c + 1];
+    for (uint32_t i = chunk_start_[c]; i < last; ++i) {
       const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
       const float pi_ = p[i], m_rhoi = m / rho[i];
+      [[maybe_unused]] const float qi = Symmetric ? q[i] : 0.0f;
       const int32_t idi = id[i];
-      const uint32_t b = nb_begin_[i], e = i + 1 < last ? nb_begin_[i + 1] : nb_end_[q];
+      const uint32_t b = nb_begin_[i], e = i + 1 < last ? nb_begin_[i + 1] : nb_end_[c];
       float ax = 0, ay = 0, az = 0;
+      [[maybe_unused]] float nx = 0, ny = 0, nz = 0, lap = 0;
       for (uint32_t k = b; k < e; ++k) {
         const uint32_t j = list[k];
         float dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
         const float r2 = dx * dx + dy * dy + dz * dz;
+        if constexpr (Tension) {
+          // m / rho_j times grad W_poly6 = -6 c6 (h^2 - r^2)^2 x_ij and
+          // lap W_poly6 = -6 c6 (h^2 - r^2) (3 h^2 - 7 r^2).
+          const float d = h2 - r2, vj = m / rho[j];
+          const float gw = -6.0f * c6 * d * d * vj;
+          nx += gw * dx, ny += gw * dy, nz += gw * dz;
+          lap += -6.0f * c6 * d * (3.0f * h2 - 7.0f * r2) * vj;
+        }
         float r, inv_r;
         if (r2 > tiny2) [[likely]] {
           r = std::sqrt(r2);
@@ -182,22 +345,107 @@ void Simulation::compute_accelerations() {
           inv_r = 1.0f;
         }
         const float hr = h - r;
-        const float w = m_rhoi / rho[j] * c3 * hr;
-        // Pressure: -m (p_i + p_j) / (2 rho_i rho_j) dW/dr r_hat, dW/dr = -c3 (h - r)^2.
-        const float fp = w * 0.5f * (pi_ + p[j]) * hr * inv_r;
-        // Viscosity: mu m (v_j - v_i) / (rho_i rho_j) c3 (h - r).
-        const float fv = mu * w;
-        ax += fp * dx + fv * (vx[j] - vxi);
-        ay += fp * dy + fv * (vy[j] - vyi);
-        az += fp * dz + fv * (vz[j] - vzi);
+        // -grad W_spiky / (x_ij / r) = c3 (h - r)^2: every radial term below multiplies it.
+        const float gr = c3 * hr * hr * inv_r;
+        float fp;
+        if constexpr (Symmetric) {
+          // -m (p_i / rho_i^2 + p_j / rho_j^2) grad W.
+          fp = m * (qi + q[j]) * gr;
+        } else {
+          // -m (p_i + p_j) / (2 rho_i rho_j) grad W.
+          fp = m_rhoi / rho[j] * 0.5f * (pi_ + p[j]) * gr;
+        }
+        if constexpr (Monaghan) {
+          // Pi_ij > 0 only for approaching pairs (v_ij . x_ij < 0); -m Pi_ij grad W.
+          const float vdotx = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy + (vzi - vz[j]) * dz;
+          const float pij = std::max(-vdotx, 0.0f) * alpha_c_l * r /
+                            (0.5f * (rho[i] + rho[j]) * (r2 + eps2)) * (r2 > tiny2 ? 1.0f : 0.0f);
+          fp += m * pij * gr;
+          ax += fp * dx;
+          ay += fp * dy;
+          az += fp * dz;
+        } else {
+          // Viscosity: mu m (v_j - v_i) / (rho_i rho_j) c3 (h - r).
+          const float fv = mu * m_rhoi / rho[j] * c3 * hr;
+          ax += fp * dx + fv * (vx[j] - vxi);
+          ay += fp * dy + fv * (vy[j] - vyi);
+          az += fp * dz + fv * (vz[j] - vzi);
+        }
+      }
+      if constexpr (Tension) {
+        lap += -18.0f * c6 * h2 * h2 * m_rhoi;  // self term of the Laplacian (r = 0)
+        const float nn = std::sqrt(nx * nx + ny * ny + nz * nz);
+        if (nn > n_min) {
+          const float s = -sigma * lap / (nn * rho[i]);
+          ax += s * nx, ay += s * ny, az += s * nz;
+        }
       }
       acc[i] = Vec3{ax, ay, az} + g;
     }
   }
+  const double sec = seconds_since(t0);
+  times_.forces += sec;
+  const int64_t n = int64_t(particles_.size());
+  count(Symmetric ? Model::SymmetricPressureForce : Model::AveragePressureForce, sec, n);
+  count(Monaghan ? Model::MonaghanViscosity : Model::MullerViscosity, sec, n);
+  if (Tension) count(Model::SurfaceTension, sec, n);
 }
 
-void Simulation::integrate(double dt_d) {
-  Stopwatch sw(times_.integration);
+void Simulation::add_boundary_forces() {
+  const auto t0 = SteadyClock::now();
+  const long n = static_cast<long>(particles_.size());
+  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float* rho = particles_.density.data();
+  const float* p = particles_.pressure.data();
+  Vec3* acc = particles_.acceleration.data();
+  const float h = kernels_.h, h2 = kernels_.h2, c3 = 3.0f * kernels_.spiky_constant();
+  const float tiny2 = 1e-12f * h2;
+  const Vec3* bx = bx_.data();
+  const float* psi = bpsi_.data();
+  const bool monaghan = monaghan_;
+  const float *vx = vx_.data(), *vy = vy_.data(), *vz = vz_.data();
+  const float mu = scene_.fluid.viscosity;
+  const float alpha_c_l = scene_.fluid.artificial_viscosity * float(sound_speed_) * 0.5f * h;
+  const float eps2 = 0.01f * 0.25f * h2;
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) if (n > 4096)
+  for (long i = 0; i < n; ++i) {
+    const Vec3 xi{px[i], py[i], pz[i]};
+    uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
+    const int runs = bgrid_.runs(xi, rb, re);
+    // Akinci's pressure term, psi_b p_i / rho_i^2. (Mirroring p_b = p_i into the symmetric form
+    // would double it; measured on the hydrostatic tank, that stiffer wall kept the fluid
+    // jittering at 0.2 m/s where the single term settles to 0.03 m/s.)
+    const float qi = p[i] / (rho[i] * rho[i]);
+    const Vec3 vi{vx[i], vy[i], vz[i]};
+    const float inv_rho2 = 1.0f / (rho[i] * rho[i]);
+    Vec3 a{};
+    for (int r = 0; r < runs; ++r)
+      for (uint32_t b = rb[r]; b < re[r]; ++b) {
+        const Vec3 d = xi - bx[b];
+        const float r2 = length2(d);
+        if (r2 >= h2 || r2 <= tiny2) continue;
+        const float rr = std::sqrt(r2), hr = h - rr;
+        a += d * (psi[b] * qi * c3 * hr * hr / rr);
+        if (monaghan) {
+          // Monaghan's Pi against a boundary at rest (v_b = 0), density mirrored.
+          const float vdotx = dot(vi, d);
+          const float pib = std::max(-vdotx, 0.0f) * alpha_c_l * rr / (rho[i] * (r2 + eps2));
+          a += d * (psi[b] * pib * c3 * hr * hr / rr);
+        } else {
+          // Müller's viscosity against a boundary at rest: no-slip walls.
+          a -= vi * (mu * psi[b] * inv_rho2 * c3 * hr);
+        }
+      }
+    acc[i] += a;
+  }
+  const double sec = seconds_since(t0);
+  times_.forces += sec;
+  count(Model::BoundaryParticles, sec, n);
+}
+
+// mode 0: the trapezoid step; 1: leap-frog's kick and drift; 2: leap-frog's closing kick.
+void Simulation::advance(double dt_d, int mode) {
+  const auto t0 = SteadyClock::now();
   const long n = static_cast<long>(particles_.size());
   Vec3* x = particles_.position.data();
   Vec3* v = particles_.velocity.data();
@@ -208,6 +456,18 @@ void Simulation::integrate(double dt_d) {
   const float r = scene_.particles.radius, damping = scene_.wall_damping;
   const Box wall{scene_.domain.min + Vec3{r, r, r}, scene_.domain.max - Vec3{r, r, r}};
   const Box& dom = scene_.domain;
+  std::vector<const Shape*> obstacles;
+  std::vector<Box> reach;
+  for (const ObstacleDef& o : scene_.obstacles)
+    if (o.shape) {
+      obstacles.push_back(o.shape.get());
+      Box b = o.shape->bounds();
+      b.min -= Vec3{r, r, r};
+      b.max += Vec3{r, r, r};
+      reach.push_back(b);
+    }
+  const std::size_t n_obstacles = mode == 2 ? 0 : obstacles.size();
+  const bool check = mode != 1;
   // The step check rides along: the lowest id with each kind of fault, the same on any
   // number of threads.
   constexpr int32_t none = std::numeric_limits<int32_t>::max();
@@ -219,20 +479,42 @@ void Simulation::integrate(double dt_d) {
     reduction(min                                               \
               : bad_value, outside, too_fast) if (n > 4096)
   for (long i = 0; i < n; ++i) {
-    const Vec3 v_old = v[i];
-    Vec3 vn = v_old + acc[i] * dt;
-    Vec3 xn = x[i] + (v_old + vn) * (0.5f * dt);
-    for (int a = 0; a < 3; ++a) {
-      if (xn[a] < wall.min[a]) {
-        xn[a] = wall.min[a];
-        if (vn[a] < 0.0f) vn[a] = -damping * vn[a];
-      } else if (xn[a] > wall.max[a]) {
-        xn[a] = wall.max[a];
-        if (vn[a] > 0.0f) vn[a] = -damping * vn[a];
-      }
+    Vec3 xn = x[i], vn;
+    if (mode == 0) {
+      const Vec3 v_old = v[i];
+      vn = v_old + acc[i] * dt;
+      xn = x[i] + (v_old + vn) * (0.5f * dt);
+    } else if (mode == 1) {
+      vn = v[i] + acc[i] * (0.5f * dt);
+      xn = x[i] + vn * dt;
+    } else {
+      vn = v[i] + acc[i] * (0.5f * dt);
     }
-    x[i] = xn;
+    if (mode != 2) {
+      for (int a = 0; a < 3; ++a) {
+        if (xn[a] < wall.min[a]) {
+          xn[a] = wall.min[a];
+          if (vn[a] < 0.0f) vn[a] = -damping * vn[a];
+        } else if (xn[a] > wall.max[a]) {
+          xn[a] = wall.max[a];
+          if (vn[a] > 0.0f) vn[a] = -damping * vn[a];
+        }
+      }
+      // Obstacles: a particle closer than its radius goes back out along the normal, and its
+      // inward normal velocity is reflected and damped like a wall's.
+      for (std::size_t o = 0; o < n_obstacles; ++o) {
+        if (!reach[o].contains(xn)) continue;
+        Vec3 normal;
+        const float d = obstacles[o]->signed_distance(xn, &normal);
+        if (d >= r) continue;
+        xn += normal * (r - d);
+        const float vn_n = dot(vn, normal);
+        if (vn_n < 0.0f) vn -= normal * ((1.0f + damping) * vn_n);
+      }
+      x[i] = xn;
+    }
     v[i] = vn;
+    if (!check) continue;
     if (!is_finite(xn) || !is_finite(vn) || !std::isfinite(rho[i]))
       bad_value = std::min(bad_value, id[i]);
     else if (!dom.contains(xn))
@@ -240,10 +522,55 @@ void Simulation::integrate(double dt_d) {
     else if (length2(vn) > vmax2)
       too_fast = std::min(too_fast, id[i]);
   }
-  time_ += dt_d;
-  ++steps_;
-  if (bad_value != none || outside != none || too_fast != none)
+  const double sec = seconds_since(t0);
+  times_.integration += sec;
+  if (n_obstacles) count(Model::ObstacleGuard, sec, n);
+  if (bad_value != none || outside != none || too_fast != none) {
+    time_ += dt_d;  // the message counts the step that went wrong
+    ++steps_;
     report_fault(dt_d, bad_value, outside, too_fast);
+  }
+}
+
+void Simulation::emit() {
+  const auto t0 = SteadyClock::now();
+  const float s = scene_.particles.spacing;
+  const double particle_volume = double(s) * s * s;
+  int64_t added = 0;
+  for (std::size_t q = 0; q < scene_.emitters.size(); ++q) {
+    const EmitterDef& e = scene_.emitters[q];
+    const std::vector<Vec3>& disc = disc_points_[q];
+    if (disc.empty() || time_ < e.start) continue;
+    const double disc_volume = double(disc.size()) * particle_volume;
+    const double rate = e.rate > 0 ? e.rate : double(e.speed) * double(disc.size()) * s * s;
+    const double interval = disc_volume / rate;  // s between discs
+    const Vec3 v = e.direction * e.speed;
+    // Disc k leaves the nozzle at start + k interval; by now it has travelled speed (t - t_k).
+    while (true) {
+      const double tk = e.start + double(discs_[q]) * interval;
+      if (tk > time_ + 1e-12 || tk > e.stop) break;
+      const Vec3 centre = e.position + e.direction * float(double(e.speed) * (time_ - tk));
+      for (const Vec3& d : disc) {
+        particles_.add(centre + d, v);
+        particles_.acceleration.back() = scene_.gravity;
+      }
+      added += int64_t(disc.size());
+      ++discs_[q];
+    }
+  }
+  emitted_ += added;
+  count(Model::Emitters, seconds_since(t0), int64_t(scene_.emitters.size()));
+}
+
+double Simulation::next_step(double dt_max) {
+  if (!scene_.time.adaptive) return dt_max;
+  const auto t0 = SteadyClock::now();
+  const double lim = scene_.time.safety * limits().min();
+  // A step just short of dt_max (which the caller sets to reach a frame time) would leave a
+  // sliver: split what is left into two equal steps instead.
+  const double dt = dt_max <= lim ? dt_max : (dt_max < 2 * lim ? 0.5 * dt_max : lim);
+  count(Model::AdaptiveStep, seconds_since(t0), int64_t(particles_.size()));
+  return dt;
 }
 
 void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside,
@@ -279,29 +606,85 @@ void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside,
 void Simulation::evaluate() {
   find_neighbours();
   compute_density();
-  compute_accelerations();
+  if (!bx_.empty()) add_boundary_density();
+  compute_pressure();
+  const int variant = (symmetric_ ? 4 : 0) + (monaghan_ ? 2 : 0) + (tension_ ? 1 : 0);
+  switch (variant) {
+    case 0:
+      compute_accelerations<false, false, false>();
+      break;
+    case 1:
+      compute_accelerations<false, false, true>();
+      break;
+    case 2:
+      compute_accelerations<false, true, false>();
+      break;
+    case 3:
+      compute_accelerations<false, true, true>();
+      break;
+    case 4:
+      compute_accelerations<true, false, false>();
+      break;
+    case 5:
+      compute_accelerations<true, false, true>();
+      break;
+    case 6:
+      compute_accelerations<true, true, false>();
+      break;
+    default:
+      compute_accelerations<true, true, true>();
+      break;
+  }
+  if (!bx_.empty()) add_boundary_forces();
+  accelerations_current_ = true;
 }
 
-void Simulation::step(double dt) {
-  evaluate();
-  integrate(dt);
+double Simulation::step(double dt_max) {
+  const int64_t n = int64_t(particles_.size());
+  double dt;
+  if (leapfrog_) {
+    // Kick-drift-kick: a(x_n) is left from the previous step (or computed now), the drift moves
+    // to x_{n+1} with v_{n+1/2}, and a(x_{n+1}) closes the step and opens the next.
+    if (!accelerations_current_) evaluate();
+    dt = next_step(dt_max);
+    advance(dt, 1);
+    accelerations_current_ = false;
+    evaluate();
+    advance(dt, 2);
+    count(Model::LeapFrog, 0, n);
+  } else {
+    evaluate();
+    dt = next_step(dt_max);
+    advance(dt, 0);
+    accelerations_current_ = false;
+    count(Model::Trapezoid, 0, n);
+  }
+  count(scene_.time.adaptive ? Model::AdaptiveStep : Model::FixedStep, 0, n);
+  time_ += dt;
+  ++steps_;
+  if (!scene_.emitters.empty()) emit();
+  return dt;
 }
 
 StepLimits Simulation::limits() const {
   StepLimits l;
   const double h = kernels_.h;
-  double vmax2 = 0, amax2 = 0;
-  for (std::size_t i = 0; i < particles_.size(); ++i) {
-    vmax2 = std::max<double>(vmax2, length2(particles_.velocity[i]));
-    amax2 = std::max<double>(amax2, length2(particles_.acceleration[i]));
+  const long n = static_cast<long>(particles_.size());
+  const Vec3* v = particles_.velocity.data();
+  const Vec3* a = particles_.acceleration.data();
+  float vmax2 = 0, amax2 = 0;
+#pragma omp parallel for num_threads(threads_) reduction(max : vmax2, amax2) if (n > 16384)
+  for (long i = 0; i < n; ++i) {
+    vmax2 = std::max(vmax2, length2(v[i]));
+    amax2 = std::max(amax2, length2(a[i]));
   }
-  l.sound_speed = std::sqrt(double(scene_.fluid.stiffness));
-  l.max_speed = std::sqrt(vmax2);
-  l.max_acceleration = std::sqrt(amax2);
+  l.sound_speed = sound_speed_;
+  l.max_speed = std::sqrt(double(vmax2));
+  l.max_acceleration = std::sqrt(double(amax2));
   const double inf = std::numeric_limits<double>::infinity();
   l.cfl = (l.sound_speed + l.max_speed) > 0 ? 0.2 * h / (l.sound_speed + l.max_speed) : inf;
   const double nu = double(scene_.fluid.viscosity) / scene_.fluid.rest_density;
-  l.viscous = nu > 0 ? 0.03 * h * h / nu : inf;
+  l.viscous = nu > 0 && !monaghan_ ? 0.03 * h * h / nu : inf;
   l.force = l.max_acceleration > 0 ? 0.177 * std::sqrt(h / l.max_acceleration) : inf;
   return l;
 }
@@ -314,7 +697,8 @@ std::size_t Simulation::memory_bytes() const {
                   bytes(p.pressure) + bytes(p.id);
   b += p.size() * (sizeof(Vec3) + sizeof(float) + sizeof(int32_t));  // permute()'s scratch
   for (const auto* a : {&px_, &py_, &pz_, &vx_, &vy_, &vz_}) b += bytes(*a);
-  b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_);
+  b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_) + bytes(q_);
+  b += bytes(bx_) + bytes(bpsi_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
   for (const auto& l : nb_) b += bytes(l);
   return b + grid_.memory_bytes();
 }

@@ -1,21 +1,39 @@
-// One fluid simulation by Müller, Charypar & Gross, "Particle-Based Fluid Simulation for
-// Interactive Applications", SCA 2003:
-//   density    rho_i = sum_j m W_poly6(x_i - x_j)                   (self included)
-//   pressure   p_i   = k (rho_i - rho0), optionally clamped at 0
-//   (FluidDef::clamp_negative_pressure) a_i = g - sum_j m (p_i + p_j) / (2 rho_i rho_j) grad
-//   W_spiky(x_i - x_j)
-//           + mu sum_j m (v_j - v_i) / (rho_i rho_j) lap W_visc(|x_i - x_j|)
-//   v' = v + a dt,   x' = x + (v + v') dt / 2,
+// One fluid simulation after Müller, Charypar & Gross, "Particle-Based Fluid Simulation for
+// Interactive Applications", SCA 2003, with the models a scene may declare besides (scene.h):
+//   density    rho_i = sum_j m W_poly6(x_i - x_j)  (self included)
+//                      [+ walls: Harada et al. 2007 wall weight, or boundary particles]
+//   pressure   Müller's p = k (rho - rho0) or Tait's p = B ((rho/rho0)^7 - 1), optionally
+//              clamped at 0 (FluidDef::clamp_negative_pressure)
+//   a_i = g - sum_j m (p_i + p_j) / (2 rho_i rho_j) grad W_spiky     ("average", the seed's)
+//          or - sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W_spiky ("symmetric")
+//         + mu sum_j m (v_j - v_i) / (rho_i rho_j) lap W_visc         (Müller viscosity)
+//          or - sum_j m Pi_ij grad W_spiky                            (Monaghan 1992)
+//         [+ surface tension -sigma lap(c) n / (|n| rho_i), Müller 2003 section 4.4]
+//         [+ boundary particles: - sum_b psi_b p_i / rho_i^2 grad W_spiky(x_i - x_b)]
+//   trapezoid: v' = v + a dt, x' = x + (v + v') dt / 2; or leap-frog kick-drift-kick;
 //   then walls: a particle past a wall is put back on it (its radius inside) and its normal
-//   velocity is reflected and scaled by the wall damping.
-// Both pair terms are antisymmetric in i, j, so with equal masses they conserve linear momentum.
+//   velocity is reflected and scaled by the wall damping; obstacles likewise along their normal.
+// Boundary particles (Akinci, Ihmsen, Akinci, Solenthaler & Teschner, "Versatile Rigid-Fluid
+// Coupling for Incompressible SPH", SIGGRAPH 2012): one layer sampled on walls and obstacles at
+// the particle spacing, each with the volume psi_b = rho0 / sum_k W_poly6(x_b - x_k) over the
+// boundary particles k near it, so sparse and dense samplings weigh the same. They add psi_b W to
+// the density and push back with the pressure of the fluid particle (pressure mirroring).
+// Fluid pair terms are antisymmetric in i, j, so with equal masses they conserve momentum.
 // h is the kernels' support radius throughout.
 //
 // Parallelism: each particle gathers from its neighbours (no scattered writes, no atomics), so
 // the state after a step is the same bit for bit on any number of threads.
+//
+// Cost: a scene pays only for the models it declares. Each optional model runs in its own pass
+// or in a compiled variant of the force loop, and ModelStats counts the particle evaluations of
+// each: a model the scene does not declare is never evaluated (its count stays 0).
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "solver/grid.h"
 #include "solver/kernels.h"
@@ -28,6 +46,36 @@ namespace sph {
 struct PhaseTimes {
   double neighbours = 0, density = 0, forces = 0, integration = 0;
   double total() const { return neighbours + density + forces + integration; }
+};
+
+// The models a scene can declare, one entry each (the first of each group is the seed's).
+enum class Model : int {
+  MullerPressure,  // p = k (rho - rho0)
+  TaitPressure,    // p = B ((rho / rho0)^7 - 1)
+  AveragePressureForce,
+  SymmetricPressureForce,
+  MullerViscosity,
+  MonaghanViscosity,
+  SurfaceTension,
+  WallDensity,        // Harada et al. 2007 wall weight in the density
+  BoundaryParticles,  // Akinci et al. 2012, walls and obstacles
+  ObstacleGuard,      // keeps particles out of obstacles
+  Emitters,
+  FixedStep,
+  AdaptiveStep,
+  Trapezoid,
+  LeapFrog,
+  kCount
+};
+const char* model_name(Model m);
+
+// Per model: particles evaluated and wall-clock seconds of the passes that evaluated it (a model
+// fused into a shared loop is charged that loop's time).
+struct ModelStats {
+  std::array<int64_t, int(Model::kCount)> evaluations{};
+  std::array<double, int(Model::kCount)> seconds{};
+  int64_t count(Model m) const { return evaluations[int(m)]; }
+  double time(Model m) const { return seconds[int(m)]; }
 };
 
 // Upper bounds on a stable explicit step for the current state, s. Factors are for h the support
@@ -47,10 +95,14 @@ class Simulation {
   // scene must have been resolve()d. threads: OpenMP threads for the particle loops (>= 1).
   Simulation(const SceneDef& scene, int threads);
 
-  // Advances by dt seconds. Throws UnstableError naming the step, the cause and a particle when
-  // the new state has a non-finite value, a particle outside the domain, or a particle that
+  // Advances by dt seconds, or with adaptive stepping by the stable step if that is shorter;
+  // returns the step taken, s. Throws UnstableError naming the step, the cause and a particle
+  // when the new state has a non-finite value, a particle outside the domain, or a particle that
   // moved farther than h in the step (the scheme has lost stability).
-  void step(double dt);
+  double step(double dt);
+
+  // The step the next step(dt_max) would take, s (dt_max unless adaptive stepping is shorter).
+  double next_step(double dt_max);
 
   // Neighbours, densities, pressures and accelerations for the current positions, without moving
   // anything (step() does this first). For tests and for sph info.
@@ -64,6 +116,14 @@ class Simulation {
   double time() const { return time_; }
   int64_t steps() const { return steps_; }
   const PhaseTimes& phase_times() const { return times_; }
+  const ModelStats& model_stats() const { return stats_; }
+  // Boundary particles (walls with SceneDef::wall_particles, and obstacles): positions, m, and
+  // volumes psi_b, kg (rho0 times the sample's volume).
+  const std::vector<Vec3>& boundary_positions() const { return bx_; }
+  const std::vector<float>& boundary_volumes() const { return bpsi_; }
+  double mass() const { return double(scene_.fluid.particle_mass) * double(particles_.size()); }
+  // Fluid volume and mass the emitters have added so far.
+  int64_t emitted_particles() const { return emitted_; }
   int threads() const { return threads_; }
   std::size_t memory_bytes() const;
 
@@ -73,9 +133,19 @@ class Simulation {
  private:
   void find_neighbours();
   void compute_density();
+  void add_boundary_density();
+  void compute_pressure();
+  template <bool Symmetric, bool Monaghan, bool Tension>
   void compute_accelerations();
+  void add_boundary_forces();
   float wall_density_(float x, float y, float z) const;
-  void integrate(double dt);
+  void advance(double dt, int mode);
+  void emit();
+  void sample_boundary();
+  void count(Model m, double seconds, int64_t n) {
+    stats_.evaluations[int(m)] += n;
+    stats_.seconds[int(m)] += seconds;
+  }
   [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside,
                                  int32_t too_fast) const;
 
@@ -87,6 +157,21 @@ class Simulation {
   double time_ = 0;
   int64_t steps_ = 0;
   PhaseTimes times_;
+  ModelStats stats_;
+  // The declared models, decoded from the scene once.
+  bool tait_ = false, symmetric_ = false, monaghan_ = false, tension_ = false, leapfrog_ = false;
+  double sound_speed_ = 0;
+  bool accelerations_current_ = false;  // leap-frog: acceleration holds a(x, v) of this state
+  std::vector<float> q_;                // p / rho^2 (symmetric pressure force)
+  // Boundary particles, in their grid's cell order.
+  std::vector<Vec3> bx_;
+  std::vector<float> bpsi_;
+  UniformGrid bgrid_;
+  // Emitters: discs emitted so far by each, and the disc's lattice.
+  std::vector<int64_t> discs_;
+  std::vector<std::vector<Vec3>> disc_points_;
+  int64_t emitted_ = 0;
+  int32_t next_id_ = 0;
   std::vector<float> px_, py_, pz_, vx_, vy_, vz_;  // split copies, refreshed every step
   // Neighbours found by the density pass, reused by the force pass: chunk q covers particles
   // chunk_start_[q] .. chunk_start_[q+1]; particle i's list is nb_[q][nb_begin_[i] .. next),
