@@ -18,6 +18,6 @@ SPH_NO_REEXEC=1 valgrind --tool=callgrind --callgrind-out-file="$out/cg.out" \
   --set time.end=0.0006 --set time.frame_interval=0.0006 "${@:2}" >/dev/null 2>&1
 particle_steps=$((8192 * 11))
 callgrind_annotate "$out/cg.out" 2>/dev/null |
-  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_accelerations|find_neighbours|integrate)/ {
+  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces)/ {
       gsub(",", "", $1); name = $0; sub(/.*Simulation::/, "", name); sub(/\(.*/, "", name);
       printf "%-24s %12d instructions  %8.0f per particle-step\n", name, $1, $1 / ps }'

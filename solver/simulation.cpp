@@ -345,28 +345,28 @@ void Simulation::compute_accelerations() {
           inv_r = 1.0f;
         }
         const float hr = h - r;
-        // -grad W_spiky / (x_ij / r) = c3 (h - r)^2: every radial term below multiplies it.
-        const float gr = c3 * hr * hr * inv_r;
+        // m / (rho_i rho_j) c3 (h - r): shared by the seed's pressure and viscosity terms.
+        [[maybe_unused]] const float w = m_rhoi / rho[j] * c3 * hr;
         float fp;
         if constexpr (Symmetric) {
-          // -m (p_i / rho_i^2 + p_j / rho_j^2) grad W.
-          fp = m * (qi + q[j]) * gr;
+          // -m (p_i / rho_i^2 + p_j / rho_j^2) grad W, grad W = -c3 (h - r)^2 x_ij / r.
+          fp = m * (qi + q[j]) * c3 * hr * hr * inv_r;
         } else {
           // -m (p_i + p_j) / (2 rho_i rho_j) grad W.
-          fp = m_rhoi / rho[j] * 0.5f * (pi_ + p[j]) * gr;
+          fp = w * 0.5f * (pi_ + p[j]) * hr * inv_r;
         }
         if constexpr (Monaghan) {
           // Pi_ij > 0 only for approaching pairs (v_ij . x_ij < 0); -m Pi_ij grad W.
           const float vdotx = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy + (vzi - vz[j]) * dz;
           const float pij = std::max(-vdotx, 0.0f) * alpha_c_l * r /
                             (0.5f * (rho[i] + rho[j]) * (r2 + eps2)) * (r2 > tiny2 ? 1.0f : 0.0f);
-          fp += m * pij * gr;
+          fp += m * pij * c3 * hr * hr * inv_r;
           ax += fp * dx;
           ay += fp * dy;
           az += fp * dz;
         } else {
           // Viscosity: mu m (v_j - v_i) / (rho_i rho_j) c3 (h - r).
-          const float fv = mu * m_rhoi / rho[j] * c3 * hr;
+          const float fv = mu * w;
           ax += fp * dx + fv * (vx[j] - vxi);
           ay += fp * dy + fv * (vy[j] - vyi);
           az += fp * dz + fv * (vz[j] - vzi);
