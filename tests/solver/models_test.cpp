@@ -40,35 +40,35 @@ struct Hydrostatics {
   double max_density_error = 0;  // max |rho - rho0| / rho0 below the top 2 h
   double max_speed = 0;
   double gradient = 0;  // -dp/dy of the fit, Pa/m
-  double surface = 0;   // the top particle's height, m
 };
 
 // Layer means of pressure against height, fitted by a line over the layers below the top 2 h
-// (the free surface lacks neighbours) and above the first (the floor's kernel truncation),
-// extrapolated to the floor.
-Hydrostatics measure(const sph::Simulation& sim) {
+// (the free surface lacks neighbours) and above the first (the floor's kernel truncation), in the
+// column at least h from the side walls, extrapolated to the floor. Averaged over `samples`
+// states `interval` apart: a settled tank still carries small sloshing waves.
+Hydrostatics measure(sph::Simulation& sim, int samples, double interval) {
   const sph::SceneDef& s = sim.scene();
-  const sph::Particles& p = sim.particles();
   const double sp = s.particles.spacing, h = s.particles.support_radius;
-  double top = 0;
-  for (const sph::Vec3& x : p.position) top = std::max(top, double(x.y));
   std::map<long, std::pair<double, int>> layers;
   Hydrostatics r;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double y = p.position[i].y;
-    r.max_speed = std::max(r.max_speed, double(sph::length(p.velocity[i])));
-    if (y > top - 2 * h) continue;
-    // The column away from the side walls, whose kernel truncation the boundary particles only
-    // approximate.
-    const sph::Vec3 x = p.position[i];
-    if (x.x < s.domain.min.x + h || x.x > s.domain.max.x - h || x.z < s.domain.min.z + h ||
-        x.z > s.domain.max.z - h)
-      continue;
-    r.max_density_error =
-        std::max(r.max_density_error, std::abs(double(p.density[i]) / s.fluid.rest_density - 1.0));
-    auto& l = layers[std::lround(y / sp - 0.5)];
-    l.first += p.pressure[i];
-    ++l.second;
+  for (int k = 0; k < samples; ++k) {
+    if (k > 0) run_to(sim, sim.time() + interval, 1e-3);
+    const sph::Particles& p = sim.particles();
+    double top = 0;
+    for (const sph::Vec3& x : p.position) top = std::max(top, double(x.y));
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const sph::Vec3 x = p.position[i];
+      r.max_speed = std::max(r.max_speed, double(sph::length(p.velocity[i])));
+      if (x.y > top - 2 * h) continue;
+      if (x.x < s.domain.min.x + h || x.x > s.domain.max.x - h || x.z < s.domain.min.z + h ||
+          x.z > s.domain.max.z - h)
+        continue;
+      r.max_density_error = std::max(r.max_density_error,
+                                     std::abs(double(p.density[i]) / s.fluid.rest_density - 1.0));
+      auto& l = layers[std::lround(x.y / sp - 0.5)];
+      l.first += p.pressure[i];
+      ++l.second;
+    }
   }
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   int n = 0;
@@ -80,7 +80,6 @@ Hydrostatics measure(const sph::Simulation& sim) {
   const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
   r.floor_pressure = (sy - slope * sx) / n;
   r.gradient = -slope;
-  r.surface = top;
   const double area = double(s.domain.size().x) * s.domain.size().z;
   r.expected = sim.mass() * sph::length(s.gravity) / area;
   return r;
@@ -168,11 +167,13 @@ TEST(Models, BoundaryParticlesCompleteTheDensityAtAWall) {
   EXPECT_NEAR(sum / n, 1000.0, 1.0);
 }
 
-// The hydrostatic tank with Tait, boundary particles and leap-frog, settled for 2 s at 10
-// particles per height: the pressure gradient of the bulk is rho0 g and the density stays near
+// The hydrostatic tank with Tait, boundary particles and leap-frog at 10 particles per height,
+// averaged over t = 1.5 .. 2 s: the bulk's pressure gradient is rho0 g and the density stays near
 // rho0. Issue 4's target is the floor pressure within 3% of the weight per area and density within
-// 1%; measured here: gradient 0.997 rho0 g, floor pressure +5.4% (a free-surface offset: the top
-// layers sink into the ones below), density within 1.04%. This test guards those figures.
+// 1%; measured here: gradient 0.983 rho0 g, floor pressure +5.9% (an offset: the free-surface
+// layers sink into the ones below them), density within 0.73%. A single snapshot is not a
+// measurement: one at t = 2 s gave a gradient of 0.997 or 1.27 rho0 g depending on the last bit of
+// the force loop's rounding.
 TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
   sph::SceneDef sc = tank(0.1f, 0.1f, 0.01f);
   sc.fluid.equation_of_state = "tait";
@@ -181,8 +182,8 @@ TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
   sc.time.adaptive = true;
   sc.time.integrator = "leapfrog";
   sph::Simulation sim(sc, 2);
-  run_to(sim, 2.0, 1e-3);
-  const Hydrostatics r = measure(sim);
+  run_to(sim, 1.5, 1e-3);
+  const Hydrostatics r = measure(sim, 26, 0.02);
   std::printf(
       "floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), gradient %.4f rho0 g, max "
       "density error %.3f%%, max speed %.4f m/s, %lld steps\n",
