@@ -228,6 +228,7 @@ RunReport run_case(const Case& c, const RunOptions& o) {
                "the run may go unstable");
   }
   write_frame(0, 0.0);
+  if (o.observe) o.observe(sim);
   const auto t_loop = Clock::now();
   try {
     for (std::size_t k = 1; k < times.size(); ++k) {
@@ -242,6 +243,7 @@ RunReport run_case(const Case& c, const RunOptions& o) {
         }
         const double remaining = target - sim.time();
         sim.step(remaining <= dt * (1 + 1e-9) ? remaining : dt);
+        if (o.observe) o.observe(sim);
       }
       write_frame(k, target);
       if (o.progress) {

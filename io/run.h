@@ -32,6 +32,9 @@ struct RunOptions {
   // Polled between steps: when it becomes true the run stops after the frame it is on (or
   // before the next step) with every written frame listed, and run_case throws Interrupted.
   const std::atomic<bool>* stop = nullptr;
+  // Called with the solver after the initial evaluation (t = 0) and after every step, to measure
+  // the flow more often than frames are written (sph validate). Must not change the simulation.
+  std::function<void(const Simulation&)> observe;
 };
 
 // The run was asked to stop (RunOptions::stop); the frames written so far are complete.
