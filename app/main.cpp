@@ -20,6 +20,7 @@
 #include "io/case.h"
 #include "io/run.h"
 #include "io/surface_run.h"
+#include "io/validate.h"
 #include "io/vtk_io.h"
 #include "solver/errors.h"
 #include "solver/simulation.h"
@@ -96,12 +97,8 @@ void check_memory(const sph::SceneDef& s) {
   }
 }
 
-int cmd_run(const std::string& case_file, const std::string& out,
-            const std::vector<std::string>& sets, int threads, bool quiet, bool force) {
-  const sph::io::Case c = sph::io::load_case(case_file, sets);
-  check_memory(c.scene);
-  check_not_another_case(out, c, force);
-  prepare_output_folder(out);
+// Options of a run into out, with SIGINT and SIGTERM stopping it between steps.
+sph::io::RunOptions run_options(const std::string& out, int threads, bool quiet) {
   sph::io::RunOptions o;
   o.out = out;
   o.threads = threads;
@@ -114,14 +111,55 @@ int cmd_run(const std::string& case_file, const std::string& out,
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  return o;
+}
+
+int unstable(const sph::UnstableError& e, const std::string& out) {
+  std::cerr << "unstable: " << e.what() << "\n"
+            << "the frames written before it are kept: "
+            << (fs::path(out) / "particles.pvd").string() << "\n";
+  return kUnstable;
+}
+
+int cmd_run(const std::string& case_file, const std::string& out,
+            const std::vector<std::string>& sets, int threads, bool quiet, bool force) {
+  const sph::io::Case c = sph::io::load_case(case_file, sets);
+  check_memory(c.scene);
+  check_not_another_case(out, c, force);
+  prepare_output_folder(out);
+  const sph::io::RunOptions o = run_options(out, threads, quiet);
   try {
     sph::io::run_case(c, o);
   } catch (const sph::UnstableError& e) {
-    std::cerr << "unstable: " << e.what() << "\n"
-              << "the frames written before it are kept: "
-              << (fs::path(out) / "particles.pvd").string() << "\n";
-    return kUnstable;
+    return unstable(e, out);
   }
+  return kOk;
+}
+
+// Exit status 4 when the plot could not be made: the CSV and the printed errors are complete,
+// but a script that asked for validation.png must notice it is missing.
+int cmd_validate(int resolution, const std::string& out, const std::vector<std::string>& sets,
+                 int threads, bool quiet, bool force) {
+  sph::io::DamBreakSettings st;
+  st.resolution = resolution;
+  st.overrides = sets;
+  const sph::io::Case c = sph::io::dam_break_validation_case(st);
+  check_memory(c.scene);
+  check_not_another_case(out, c, force);
+  prepare_output_folder(out);
+  const sph::io::RunOptions o = run_options(out, threads, quiet);
+  sph::io::DamBreakValidation v;
+  try {
+    v = sph::io::validate_dam_break(st, o);
+  } catch (const sph::UnstableError& e) {
+    return unstable(e, out);
+  }
+  std::cout << sph::io::validation_summary(v, out);
+  if (!v.plotted) {
+    std::cerr << "error: " << v.plot_message << "\n";
+    return kIoError;
+  }
+  if (!quiet) std::cout << v.plot_message << "\n";
   return kOk;
 }
 
@@ -259,6 +297,24 @@ int main(int argc, char** argv) {
       "certify every surface frame (closed, manifold, oriented, self-intersections, volume)");
   check->add_option("out", folder, "output folder holding surface.pvd")->required();
 
+  std::string experiment;
+  int resolution = 16;
+  std::string validate_out = "validation";
+  CLI::App* validate = app.add_subcommand(
+      "validate", "run a measured experiment, write its curves (CSV, PNG) and the errors");
+  validate->add_option("experiment", experiment, "dam-break: Martin & Moyce (1952)")
+      ->required()
+      ->check(CLI::IsMember({"dam-break"}));
+  validate->add_option("--resolution", resolution, "particles across the column width a")
+      ->check(CLI::Range(2, 1000))
+      ->capture_default_str();
+  validate->add_option("-o,--out", validate_out, "output folder (created if missing)")
+      ->capture_default_str();
+  validate->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
+  validate->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024));
+  validate->add_flag("--quiet", quiet, "print only the errors against the experiment");
+  validate->add_flag("--force", force, "write into a folder that holds another case's output");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -271,6 +327,7 @@ int main(int argc, char** argv) {
     if (*info) return cmd_info(case_file, sets, threads);
     if (*surface) return cmd_surface(folder, sets, threads);
     if (*check) return cmd_check(folder);
+    if (*validate) return cmd_validate(resolution, validate_out, sets, threads, quiet, force);
   } catch (const sph::io::CaseError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kBadInput;

@@ -1,0 +1,457 @@
+#include "io/validate.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "io/vtk_io.h"
+#include "solver/grid.h"
+
+extern char** environ;
+
+namespace sph::io {
+
+// cases/dam_break.json as it was at build time (io/dam_break_case.cpp.in).
+extern const char* const kDamBreakCaseJson;
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Shortest decimal that reads back to the same double, for --set values.
+std::string exact(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+std::string sig(double x, int digits) {
+  std::ostringstream s;
+  s << std::setprecision(digits) << x;
+  return s.str();
+}
+
+// Martin & Moyce (1952), Table 2 and Table 6, n^2 = 2, a = 2.25 in.
+const Curve kSurge{
+    {0.0,  0.41, 0.84, 1.19, 1.43, 1.63, 1.83, 1.98, 2.20, 2.32, 2.51, 2.65, 2.83,
+     2.98, 3.11, 3.33, 4.02, 4.44, 5.09, 5.69, 6.30, 6.83, 7.44, 8.08, 8.67, 9.31},
+    {1.00, 1.11, 1.22, 1.44, 1.67, 1.89, 2.11, 2.33, 2.56,  2.78,  3.00,  3.22,  3.44,
+     3.67, 3.89, 4.11, 5.00, 5.89, 7.00, 8.00, 9.00, 10.00, 11.00, 12.00, 13.00, 14.00}};
+const Curve kHeight{{0.0, 0.56, 0.77, 0.93, 1.08, 1.28, 1.46, 1.66, 1.84, 2.00, 2.21, 2.45, 2.70,
+                     3.06, 3.44, 4.20, 5.25, 7.40},
+                    {1.00, 0.94, 0.89, 0.83, 0.78, 0.72, 0.67, 0.61, 0.56, 0.50, 0.44, 0.39, 0.33,
+                     0.28, 0.22, 0.17, 0.11, 0.06}};
+
+uint32_t find_root(std::vector<uint32_t>& parent, uint32_t i) {
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];  // path halving
+    i = parent[i];
+  }
+  return i;
+}
+
+// The geometry of Martin & Moyce's column in a case, or a CaseError saying what differs.
+struct Column {
+  double a = 0, g = 0;
+};
+Column column_of(const SceneDef& s) {
+  const std::string what =
+      "sph validate dam-break needs Martin & Moyce's column (one block of width a and height 2a "
+      "across the tank's depth, on the floor against the back wall: particles.blocks[0].min = "
+      "domain.min; gravity along -y), but ";
+  if (s.particles.blocks.size() != 1)
+    throw CaseError(what + "particles.blocks has " + std::to_string(s.particles.blocks.size()) +
+                    " blocks");
+  const Box& b = s.particles.blocks[0];
+  const double a = double(b.max.x) - double(b.min.x), height = double(b.max.y) - double(b.min.y);
+  const double tol = 1e-5 * std::max(a, 1e-30);
+  if (std::abs(double(b.min.x) - double(s.domain.min.x)) > tol ||
+      std::abs(double(b.min.y) - double(s.domain.min.y)) > tol)
+    throw CaseError(what + "particles.blocks[0].min = [" + exact(b.min.x) + ", " + exact(b.min.y) +
+                    ", ...] is not domain.min = [" + exact(s.domain.min.x) + ", " +
+                    exact(s.domain.min.y) + ", ...]");
+  if (std::abs(double(b.min.z) - double(s.domain.min.z)) > tol ||
+      std::abs(double(b.max.z) - double(s.domain.max.z)) > tol)
+    throw CaseError(what + "particles.blocks[0] spans z = " + exact(b.min.z) + " to " +
+                    exact(b.max.z) + ", the domain " + exact(s.domain.min.z) + " to " +
+                    exact(s.domain.max.z));
+  if (!(a > 0) || std::abs(height - 2 * a) > 1e-4 * a)
+    throw CaseError(what + "particles.blocks[0] is " + exact(a) + " m wide and " + exact(height) +
+                    " m high");
+  if (s.gravity.x != 0 || s.gravity.z != 0 || !(s.gravity.y < 0))
+    throw CaseError(what + "gravity = [" + exact(s.gravity.x) + ", " + exact(s.gravity.y) + ", " +
+                    exact(s.gravity.z) + "]");
+  return {a, -double(s.gravity.y)};
+}
+
+std::string plot_script(const DamBreakValidation& v) {
+  auto list = [](const std::vector<double>& x) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + sig(x[i], 6);
+    return s + "]";
+  };
+  const Curve &zs = martin_moyce_surge(), &hs = martin_moyce_height();
+  std::ostringstream s;
+  s << R"PY(# Plots validation.csv (written by sph validate dam-break) against Martin & Moyce (1952):
+#   python3 plot_validation.py      -> validation.png next to this script
+import csv, os, sys
+try:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError as e:
+    print("matplotlib is not available to " + sys.executable + ": " + str(e), file=sys.stderr)
+    sys.exit(3)
+here = os.path.dirname(os.path.abspath(__file__))
+# Martin & Moyce (1952), n^2 = 2, a = 2.25 in: Table 2 (Z against T) and Table 6 (H against tau)
+exp_T = )PY"
+    << list(zs.x) << "\nexp_Z = " << list(zs.y) << "\nexp_tau = " << list(hs.x)
+    << "\nexp_H = " << list(hs.y) << "\nlabel = \"SPH, " << v.particles << " particles, a/"
+    << sig(v.a / v.spacing, 4) << "\"\n"
+    << "front_note = \"RMS error, T <= 3: " << sig(v.front.rms, 3) << " ("
+    << sig(100 * v.front.rms_relative, 3) << "%)\"\n"
+    << "height_note = \"RMS error, tau <= 3: " << sig(v.height.rms, 3) << " ("
+    << sig(100 * v.height.rms_relative, 3) << "%)\"\n"
+    << R"PY(T, Z, tau, H = [], [], [], []
+with open(os.path.join(here, "validation.csv")) as f:
+    for row in csv.DictReader(f):
+        T.append(float(row["T"])); Z.append(float(row["Z"]))
+        tau.append(float(row["tau"])); H.append(float(row["H"]))
+fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
+left.plot(T, Z, "-", color="tab:blue", label=label)
+left.plot(exp_T, exp_Z, "o", mfc="none", color="k", label="Martin & Moyce (1952)")
+left.set_xlim(0, max(T) * 1.02)
+left.set_ylim(0.8, max(max(Z), max(z for t, z in zip(exp_T, exp_Z) if t <= max(T))) * 1.05)
+left.axvline(3.0, color="0.7", lw=0.8, ls="--")
+left.set_xlabel("T = t sqrt(2g/a)")
+left.set_ylabel("Z = z/a (surge front)")
+left.set_title("surge front; " + front_note, fontsize=10)
+left.legend(loc="upper left")
+right.plot(tau, H, "-", color="tab:red", label=label)
+right.plot(exp_tau, exp_H, "s", mfc="none", color="k", label="Martin & Moyce (1952)")
+right.set_xlim(0, max(tau) * 1.02)
+right.set_ylim(0, 1.05)
+right.axvline(3.0, color="0.7", lw=0.8, ls="--")
+right.set_xlabel("tau = t sqrt(g/a)")
+right.set_ylabel("H = h/(2a) (height at the back wall)")
+right.set_title("residual column; " + height_note, fontsize=10)
+right.legend(loc="upper right")
+fig.tight_layout()
+tmp = os.path.join(here, ".validation.png.tmp")
+fig.savefig(tmp, dpi=110, format="png")
+os.replace(tmp, os.path.join(here, "validation.png"))
+)PY";
+  return s.str();
+}
+
+bool is_png(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  char sig8[8] = {};
+  in.read(sig8, 8);
+  return in.gcount() == 8 && std::string(sig8, 8) == "\x89PNG\r\n\x1a\n";
+}
+
+// Runs `python script` with its output into a file; returns the exit status (-1: could not run)
+// and what it printed.
+int run_python(const std::string& python, const fs::path& script, std::string& printed) {
+  const fs::path log = script.parent_path() / ".plot_validation.out";
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  std::string arg0 = python, arg1 = script.string();
+  char* argv[] = {arg0.data(), arg1.data(), nullptr};
+  pid_t pid = 0;
+  const int err = posix_spawnp(&pid, python.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  int status = -1;
+  if (err == 0) {
+    int st = 0;
+    while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {
+    }
+    status = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
+  }
+  std::ifstream in(log);
+  std::ostringstream text;
+  text << in.rdbuf();
+  printed = text.str();
+  std::error_code ec;
+  fs::remove(log, ec);
+  if (err != 0) printed = std::string("cannot run it: ") + std::strerror(err);
+  return status;
+}
+
+// Makes OUT/validation.png; says how, or why it could not.
+bool make_plot(const fs::path& out, std::string& message) {
+  const fs::path script = out / "plot_validation.py", png = out / "validation.png";
+  std::vector<std::string> pythons;
+  if (const char* p = std::getenv("SPH_PYTHON"); p && *p)
+    pythons = {p};
+  else
+    pythons = {"python3", "/usr/bin/python3"};
+  std::string tried;
+  std::error_code ec;
+  for (const std::string& py : pythons) {
+    fs::remove(png, ec);
+    std::string printed;
+    const int status = run_python(py, script, printed);
+    if (status == 0 && is_png(png)) {
+      message = "plotted by " + py + " " + script.string();
+      return true;
+    }
+    while (!printed.empty() && (printed.back() == '\n' || printed.back() == ' '))
+      printed.pop_back();
+    if (printed.size() > 600) printed = "..." + printed.substr(printed.size() - 600);
+    tried += "\n  " + py + ": " +
+             (status == 3 ? printed
+                          : (status < 0 ? printed
+                                        : "exit status " + std::to_string(status) +
+                                              (printed.empty() ? "" : ": " + printed)));
+  }
+  fs::remove(png, ec);  // a file that is not a whole PNG is not left behind
+  message = png.string() + " not made: no python3 with matplotlib ran " + script.string() +
+            " (install Debian's python3-matplotlib: scripts/install-deps; or set SPH_PYTHON to an "
+            "interpreter that has it). Tried:" +
+            tried;
+  return false;
+}
+
+}  // namespace
+
+const Curve& martin_moyce_surge() {
+  return kSurge;
+}
+const Curve& martin_moyce_height() {
+  return kHeight;
+}
+
+double interpolate(const Curve& c, double x) {
+  if (c.x.empty() || !(x >= c.x.front()) || !(x <= c.x.back())) return kNaN;
+  const auto hi = std::lower_bound(c.x.begin(), c.x.end(), x);
+  const std::size_t j = std::size_t(hi - c.x.begin());
+  if (c.x[j] == x) return c.y[j];
+  const std::size_t i = j - 1;  // j > 0: x > c.x.front()
+  const double w = (x - c.x[i]) / (c.x[j] - c.x[i]);
+  return c.y[i] + w * (c.y[j] - c.y[i]);
+}
+
+std::vector<uint32_t> largest_cluster(std::span<const Vec3> positions, float link_radius,
+                                      int min_neighbours) {
+  const std::size_t n = positions.size();
+  if (n == 0) return {};
+  UniformGrid grid(link_radius, 1);
+  grid.build(positions);
+  std::vector<int> count(n, 0);
+  for (uint32_t i = 0; i < n; ++i)
+    grid.for_each_neighbor(positions, positions[i], [&](uint32_t j, float) { count[i] += j != i; });
+  std::vector<uint32_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (uint32_t i = 0; i < n; ++i) {
+    if (count[i] < min_neighbours) continue;
+    grid.for_each_neighbor(positions, positions[i], [&](uint32_t j, float) {
+      if (j <= i || count[j] < min_neighbours) return;
+      const uint32_t ri = find_root(parent, i), rj = find_root(parent, j);
+      if (ri != rj) parent[std::max(ri, rj)] = std::min(ri, rj);  // root = lowest index
+    });
+  }
+  std::vector<uint32_t> size(n, 0), root(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    root[i] = find_root(parent, i);
+    if (count[i] >= min_neighbours) ++size[root[i]];
+  }
+  uint32_t best = 0;
+  for (uint32_t r = 0; r < n; ++r)
+    if (size[r] > size[best]) best = r;
+  std::vector<uint32_t> out;
+  if (size[best] == 0) return out;
+  out.reserve(size[best]);
+  for (uint32_t i = 0; i < n; ++i)
+    if (root[i] == best && count[i] >= min_neighbours) out.push_back(i);
+  return out;
+}
+
+ColumnMeasure measure_column(std::span<const Vec3> positions, std::span<const float> densities,
+                             const ColumnGauge& gauge) {
+  ColumnMeasure m{kNaN, kNaN, 0};
+  const std::vector<uint32_t> body =
+      largest_cluster(positions, gauge.link_radius, gauge.min_neighbours);
+  m.body = body.size();
+  if (body.empty()) return m;
+  double front = -std::numeric_limits<double>::infinity();
+  double volume = 0;  // m^3 in the wall strip
+  for (uint32_t i : body) {
+    const double x = double(positions[i].x) - double(gauge.wall_x);
+    front = std::max(front, x);
+    if (x < double(gauge.wall_band)) volume += double(gauge.particle_mass) / double(densities[i]);
+  }
+  m.front = front + 0.5 * double(gauge.spacing);
+  m.height = volume / (double(gauge.wall_band) * double(gauge.depth));
+  return m;
+}
+
+CurveError compare(const Curve& simulated, const Curve& experiment, double x_max) {
+  CurveError e;
+  double sum2 = 0, sum2_rel = 0;
+  for (std::size_t i = 0; i < experiment.x.size(); ++i) {
+    const double x = experiment.x[i];
+    if (!(x > 0) || x > x_max) continue;
+    const double y = interpolate(simulated, x);
+    if (std::isnan(y)) {
+      ++e.missing;
+      continue;
+    }
+    const double d = y - experiment.y[i], rel = d / experiment.y[i];
+    sum2 += d * d;
+    sum2_rel += rel * rel;
+    if (std::abs(rel) > e.max_relative) e.max_relative = std::abs(rel), e.max_relative_at = x;
+    ++e.points;
+  }
+  if (e.points) {
+    e.rms = std::sqrt(sum2 / double(e.points));
+    e.rms_relative = std::sqrt(sum2_rel / double(e.points));
+  } else {
+    e.rms = e.rms_relative = e.max_relative = kNaN;
+  }
+  return e;
+}
+
+Case dam_break_validation_case(const DamBreakSettings& st) {
+  const int r = st.resolution;
+  if (r < 2 || r > 1000)
+    throw CaseError("--resolution " + std::to_string(r) +
+                    ": out of range; particles across the column width a, 2 to 1000 (the "
+                    "shipped case has 16)");
+  const std::string source = "cases/dam_break.json (built into sph)";
+  // First the case as the user changed it: its column and its ratios h / s and dt / s.
+  const Case base = parse_case(kDamBreakCaseJson, source, st.overrides);
+  const Column col = column_of(base.scene);
+  const ParticlesDef& p = base.scene.particles;
+  const double s = col.a / r;
+  const double scale = s / double(p.spacing);
+  const TimeDef& t = base.scene.time;
+  const double end = st.tau_end / std::sqrt(col.g / col.a);
+  const double end_frames = std::ceil(end / t.frame_interval - 1e-9) * t.frame_interval;
+  std::vector<std::string> sets = {
+      "name=dam_break_validation",
+      "particles.spacing=" + exact(s),
+      "particles.support_radius=" + exact(double(p.support_radius) * scale),
+      "particles.radius=" + exact(0.5 * s),
+      "time.dt=" + exact(t.dt * scale),
+      "time.end=" + exact(end_frames),
+  };
+  // Then the user's own settings again, so that what they set explicitly wins.
+  sets.insert(sets.end(), st.overrides.begin(), st.overrides.end());
+  Case c = parse_case(kDamBreakCaseJson, source, sets);
+  column_of(c.scene);
+  return c;
+}
+
+std::string validation_csv(const std::vector<DamBreakSample>& samples) {
+  std::ostringstream o;
+  o << "t,T,Z,tau,H,Z_experiment,H_experiment\n" << std::setprecision(9);
+  auto field = [&](double x) {
+    if (std::isfinite(x)) o << x;
+  };
+  for (const DamBreakSample& s : samples) {
+    o << s.t << "," << s.T << "," << s.Z << "," << s.tau << ",";
+    field(s.H);
+    o << ",";
+    field(interpolate(martin_moyce_surge(), s.T));
+    o << ",";
+    field(interpolate(martin_moyce_height(), s.tau));
+    o << "\n";
+  }
+  return o.str();
+}
+
+std::string validation_summary(const DamBreakValidation& v, const fs::path& out) {
+  std::ostringstream o;
+  o << std::setprecision(4);
+  o << "Martin & Moyce (1952) dam break, n^2 = 2, a = " << v.a << " m: " << v.a / v.spacing
+    << " particles across a (spacing " << v.spacing << " m, h = " << v.support_radius
+    << " m, dt = " << v.dt << " s), " << v.particles << " particles, " << v.samples.size()
+    << " samples to t = " << (v.samples.empty() ? 0.0 : v.samples.back().t) << " s\n";
+  auto line = [&](const char* what, const char* x, const CurveError& e, bool with_max) {
+    o << what << ", 0 < " << x << " <= 3, " << e.points << " experimental points: RMS error "
+      << e.rms << " = " << 100 * e.rms_relative << "%";
+    if (with_max)
+      o << ", max relative error " << 100 * e.max_relative << "% at " << x << " = "
+        << e.max_relative_at;
+    if (e.missing) o << " (" << e.missing << " points beyond the run's end left out)";
+    o << "\n";
+  };
+  line("surge front Z(T)", "T", v.front, true);
+  line("residual height H(tau)", "tau", v.height, false);
+  o << "wrote " << (out / "validation.csv").string();
+  if (v.plotted) o << ", " << (out / "validation.png").string();
+  o << "\n";
+  return o.str();
+}
+
+DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptions& options) {
+  const Case c = dam_break_validation_case(st);
+  const Column col = column_of(c.scene);
+  DamBreakValidation v;
+  v.a = col.a;
+  v.g = col.g;
+  v.spacing = c.scene.particles.spacing;
+  v.support_radius = c.scene.particles.support_radius;
+  v.dt = c.scene.time.dt;
+  v.particles = particle_count(c.scene);
+
+  ColumnGauge gauge;
+  gauge.spacing = c.scene.particles.spacing;
+  gauge.link_radius = c.scene.particles.support_radius;
+  gauge.wall_x = c.scene.domain.min.x;
+  // 2 h: narrower strips see the particle layers at the wall (the second one thins out)
+  gauge.wall_band = 2 * c.scene.particles.support_radius;
+  gauge.particle_mass = c.scene.fluid.particle_mass;
+  gauge.depth = c.scene.domain.max.z - c.scene.domain.min.z;
+  const double T_per_t = std::sqrt(2 * col.g / col.a), tau_per_t = std::sqrt(col.g / col.a);
+  double next = 0;
+  RunOptions o = options;
+  o.observe = [&](const Simulation& sim) {
+    // Steps do not land on the sample times: a sample is the first state at or after one.
+    if (sim.time() < next - 1e-9 * st.sample_interval) return;
+    const ColumnMeasure m =
+        measure_column(sim.particles().position, sim.particles().density, gauge);
+    v.samples.push_back({sim.time(), sim.time() * T_per_t, m.front / col.a, sim.time() * tau_per_t,
+                         m.height / (2 * col.a)});
+    while (next <= sim.time() + 1e-9 * st.sample_interval) next += st.sample_interval;
+  };
+  v.run = run_case(c, o);
+
+  Curve z, h;
+  for (const DamBreakSample& s : v.samples) {
+    z.x.push_back(s.T), z.y.push_back(s.Z);
+    if (std::isfinite(s.H)) h.x.push_back(s.tau), h.y.push_back(s.H);
+  }
+  v.front = compare(z, martin_moyce_surge(), 3.0);
+  v.height = compare(h, martin_moyce_height(), 3.0);
+
+  write_file_atomic(options.out / "validation.csv", validation_csv(v.samples));
+  write_file_atomic(options.out / "plot_validation.py", plot_script(v));
+  v.plotted = make_plot(options.out, v.plot_message);
+
+  std::ofstream log(options.out / "log.txt", std::ios::app);
+  log << validation_summary(v, options.out) << v.plot_message << "\n";
+  return v;
+}
+
+}  // namespace sph::io

@@ -1,0 +1,202 @@
+// End-to-end tests of `sph validate dam-break`: what it writes, that the errors it prints are the
+// ones its CSV gives against Martin & Moyce's tables, its exit statuses. The accuracy itself is
+// not asserted here: it is the solver's, reported by the command.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "command.h"
+
+namespace fs = std::filesystem;
+using sph::test::kSource;
+using sph::test::kSph;
+using sph::test::Result;
+using sph::test::run;
+using sph::test::slurp;
+
+namespace {
+
+class Validate : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("sph_e2e_validate_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+};
+
+using Table = std::map<std::string, std::vector<double>>;
+
+// Columns of a CSV by header name ('#' lines skipped); an empty field is NaN.
+Table read_csv(const fs::path& file, std::vector<std::string>* header = nullptr) {
+  std::istringstream in(slurp(file));
+  std::string line;
+  std::vector<std::string> names;
+  Table t;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> fields;
+    std::string f;
+    std::istringstream row(line);
+    while (std::getline(row, f, ',')) fields.push_back(f);
+    if (!line.empty() && line.back() == ',') fields.push_back("");
+    if (names.empty()) {
+      names = fields;
+      continue;
+    }
+    EXPECT_EQ(fields.size(), names.size()) << file << ": " << line;
+    for (std::size_t i = 0; i < names.size() && i < fields.size(); ++i)
+      t[names[i]].push_back(fields[i].empty() ? std::nan("") : std::stod(fields[i]));
+  }
+  if (header) *header = names;
+  return t;
+}
+
+double interp(const std::vector<double>& x, const std::vector<double>& y, double at) {
+  for (std::size_t i = 1; i < x.size(); ++i)
+    if (at <= x[i]) return y[i - 1] + (at - x[i - 1]) / (x[i] - x[i - 1]) * (y[i] - y[i - 1]);
+  return std::nan("");
+}
+
+struct Errors {
+  double rms = 0, rms_pct = 0, max_pct = 0;
+};
+
+// RMS of the simulation (x, y) against the experiment at its abscissae in (0, 3].
+Errors errors(const std::vector<double>& x, const std::vector<double>& y,
+              const std::vector<double>& ex, const std::vector<double>& ey) {
+  double s2 = 0, r2 = 0, mx = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < ex.size(); ++i) {
+    if (!(ex[i] > 0) || ex[i] > 3) continue;
+    const double d = interp(x, y, ex[i]) - ey[i];
+    s2 += d * d;
+    r2 += d * d / (ey[i] * ey[i]);
+    mx = std::max(mx, std::abs(d / ey[i]));
+    ++n;
+  }
+  EXPECT_GT(n, 8);
+  return {std::sqrt(s2 / n), 100 * std::sqrt(r2 / n), 100 * mx};
+}
+
+void expect_printed(double printed, double recomputed, const std::string& what) {
+  // Printed with 4 significant digits.
+  EXPECT_NEAR(printed, recomputed, 6e-4 * std::abs(recomputed) + 1e-12) << what;
+}
+
+TEST_F(Validate, WritesCsvAndPngAndPrintsTheErrorsOfItsCsv) {
+  const fs::path out = dir_ / "out";
+  const Result r = run(kSph + " validate dam-break --resolution 8 --threads 2 -o " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+
+  std::vector<std::string> header;
+  Table t = read_csv(out / "validation.csv", &header);
+  EXPECT_EQ(header,
+            (std::vector<std::string>{"t", "T", "Z", "tau", "H", "Z_experiment", "H_experiment"}));
+  const std::vector<double>&ts = t["t"], &T = t["T"], &Z = t["Z"], &tau = t["tau"], &H = t["H"];
+  // Every 2.5 ms to t = 0.26 s (tau = 3.3 rounded up to a frame), in the experiment's units.
+  ASSERT_GE(ts.size(), 100u);
+  EXPECT_EQ(ts.front(), 0);
+  EXPECT_GE(ts.back(), 0.2575);
+  const double a = 0.05715, g = 9.81;
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    // Sample i is the first state at or after i * 2.5 ms: within a step (1.2e-4 s at R = 8).
+    EXPECT_GE(ts[i], double(i) * 0.0025 - 1e-9) << "row " << i;
+    EXPECT_LT(ts[i], double(i) * 0.0025 + 1.2e-4 + 1e-9) << "row " << i;
+    EXPECT_NEAR(T[i], ts[i] * std::sqrt(2 * g / a), 1e-5) << "row " << i;
+    EXPECT_NEAR(tau[i], ts[i] * std::sqrt(g / a), 1e-5) << "row " << i;
+    EXPECT_TRUE(std::isfinite(Z[i]) && std::isfinite(H[i])) << "row " << i;
+  }
+  EXPECT_NEAR(Z.front(), 1.0, 1e-6);  // the resting column: width a, height 2a
+  EXPECT_NEAR(H.front(), 1.0, 0.03);  // its SPH volume: densities a little off rho0 at the walls
+
+  const std::string png = slurp(out / "validation.png");
+  ASSERT_GE(png.size(), 8u);
+  EXPECT_EQ(png.substr(0, 8), "\x89PNG\r\n\x1a\n");
+  EXPECT_TRUE(fs::exists(out / "plot_validation.py"));
+  EXPECT_TRUE(fs::exists(out / "particles.pvd"));  // the run, for ParaView
+
+  // The printed errors are those of the CSV against the reference tables.
+  const fs::path ref = kSource / ".." / "shared" / "reference";
+  if (!fs::exists(ref)) GTEST_SKIP() << ref << " (the reference data) is not here";
+  Table surge = read_csv(ref / "martin_moyce_n2_2_a2.25in_surge.csv");
+  Table height = read_csv(ref / "martin_moyce_n2_2_a2.25in_height.csv");
+  const Errors ez = errors(T, Z, surge["T"], surge["Z"]);
+  const Errors eh = errors(tau, H, height["tau"], height["H"]);
+  const std::string num = "([0-9.eE+-]+)";
+  std::smatch m;
+  ASSERT_TRUE(
+      std::regex_search(r.out, m,
+                        std::regex("surge front Z\\(T\\), 0 < T <= 3, [0-9]+ experimental "
+                                   "points: RMS error " +
+                                   num + " = " + num + "%, max relative error " + num + "%")))
+      << r.out;
+  expect_printed(std::stod(m[1]), ez.rms, "front RMS");
+  expect_printed(std::stod(m[2]), ez.rms_pct, "front RMS %");
+  expect_printed(std::stod(m[3]), ez.max_pct, "front max %");
+  ASSERT_TRUE(std::regex_search(
+      r.out, m,
+      std::regex("residual height H\\(tau\\), 0 < tau <= 3, [0-9]+ experimental points: RMS "
+                 "error " +
+                 num + " = " + num + "%")))
+      << r.out;
+  expect_printed(std::stod(m[1]), eh.rms, "height RMS");
+  expect_printed(std::stod(m[2]), eh.rms_pct, "height RMS %");
+  // And the CSV's experiment columns are the tables interpolated at T and tau.
+  for (std::size_t i = 0; i < ts.size(); i += 7) {
+    EXPECT_NEAR(t["Z_experiment"][i], interp(surge["T"], surge["Z"], T[i]), 1e-6) << "row " << i;
+    EXPECT_NEAR(t["H_experiment"][i], interp(height["tau"], height["H"], tau[i]), 1e-6)
+        << "row " << i;
+  }
+  // The log keeps the summary too.
+  EXPECT_NE(slurp(out / "log.txt").find("surge front Z(T)"), std::string::npos);
+}
+
+TEST_F(Validate, WithoutMatplotlibItSaysSoKeepsTheCsvAndExits4) {
+  const fs::path out = dir_ / "out";
+  const Result r = run("SPH_PYTHON=" + (dir_ / "no-python").string() + " " + kSph +
+                       " validate dam-break --resolution 8 --threads 2 --quiet -o " + out.string());
+  EXPECT_EQ(r.status, 4) << r.out;
+  EXPECT_NE(r.out.find("validation.png not made"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("python3-matplotlib"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("RMS error"), std::string::npos) << r.out;  // the errors are still printed
+  EXPECT_FALSE(fs::exists(out / "validation.png"));
+  EXPECT_GT(read_csv(out / "validation.csv")["t"].size(), 100u);
+}
+
+TEST_F(Validate, BadArgumentsAreRejectedWithStatus2AndWriteNothing) {
+  const fs::path out = dir_ / "out";
+  const std::string o = " -o " + out.string();
+  struct Bad {
+    std::string args;
+    std::vector<std::string> words;
+  } bad[] = {
+      {"validate dam-brake", {"dam-break"}},
+      {"validate dam-break --resolution 1", {"--resolution"}},
+      {"validate dam-break --set time.dtt=1", {"time.dtt"}},
+      {"validate dam-break --set 'particles.blocks=[{\"min\":[0,0,0],\"max\":[0.05,0.05,0.05]}]'",
+       {"Martin & Moyce", "height 2a"}},
+  };
+  for (const Bad& b : bad) {
+    const Result r = run(kSph + " " + b.args + o);
+    EXPECT_EQ(r.status, 2) << b.args << ": " << r.out;
+    for (const std::string& w : b.words)
+      EXPECT_NE(r.out.find(w), std::string::npos)
+          << b.args << ": missing '" << w << "' in " << r.out;
+    EXPECT_FALSE(fs::exists(out)) << b.args;
+  }
+}
+
+}  // namespace
