@@ -427,7 +427,8 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptio
   double next = 0;
   RunOptions o = options;
   o.observe = [&](const Simulation& sim) {
-    // Steps do not land on the sample times: a sample is the first state at or after one.
+    // Steps do not land on the sample times: a sample is the first state at or after one. Its
+    // densities are those the step computed before it moved the particles, one step old.
     if (sim.time() < next - 1e-9 * st.sample_interval) return;
     const ColumnMeasure m =
         measure_column(sim.particles().position, sim.particles().density, gauge);
