@@ -54,10 +54,10 @@ struct TimeDef {
 // A solid obstacle inside the domain (solver/shapes.h). The case loader fills in the parameters of
 // its type and builds `shape`; the solver uses only `shape`.
 struct ObstacleDef {
-  std::string type;  // "box", "sphere", "cylinder" or "mesh"
-  Box box;           // box: its corners, m
-  Vec3 centre;       // sphere: centre; cylinder: centre of the base disc, m
-  float radius = 0;  // sphere, cylinder, m
+  std::string type;    // "box", "sphere", "cylinder" or "mesh"
+  Box box;             // box: its corners, m
+  Vec3 centre;         // sphere: centre; cylinder: centre of the base disc, m
+  float radius = 0;    // sphere, cylinder, m
   Vec3 axis{0, 1, 0};  // cylinder: unit axis
   float height = 0;    // cylinder, m
   std::string file;    // mesh: .stl/.obj/.ply path, resolved against the case file's folder

@@ -205,6 +205,7 @@ void Simulation::integrate(double dt_d) {
   const float* rho = particles_.density.data();
   const int32_t* id = particles_.id.data();
   const float dt = static_cast<float>(dt_d);
+  refuse_far_above_cfl(dt_d);
   const float r = scene_.particles.radius, damping = scene_.wall_damping;
   const Box wall{scene_.domain.min + Vec3{r, r, r}, scene_.domain.max - Vec3{r, r, r}};
   const Box& dom = scene_.domain;
@@ -212,14 +213,17 @@ void Simulation::integrate(double dt_d) {
   // number of threads.
   constexpr int32_t none = std::numeric_limits<int32_t>::max();
   int32_t bad_value = none, outside = none, too_fast = none;
+  float start_v2 = 0;
   // A particle that moves farther than the kernel's support in one step has outrun every
   // neighbour it could interact with: the explicit scheme has lost stability (CFL number > 1).
   const float vmax2 = (kernels_.h / dt) * (kernels_.h / dt);
 #pragma omp parallel for num_threads(threads_) schedule(static) \
     reduction(min                                               \
-              : bad_value, outside, too_fast) if (n > 4096)
+              : bad_value, outside, too_fast) reduction(max     \
+                                                        : start_v2) if (n > 4096)
   for (long i = 0; i < n; ++i) {
     const Vec3 v_old = v[i];
+    start_v2 = std::max(start_v2, length2(v_old));
     Vec3 vn = v_old + acc[i] * dt;
     Vec3 xn = x[i] + (v_old + vn) * (0.5f * dt);
     for (int a = 0; a < 3; ++a) {
@@ -240,10 +244,55 @@ void Simulation::integrate(double dt_d) {
     else if (length2(vn) > vmax2)
       too_fast = std::min(too_fast, id[i]);
   }
+  start_speed_ = std::sqrt(double(start_v2));
   time_ += dt_d;
   ++steps_;
   if (bad_value != none || outside != none || too_fast != none)
     report_fault(dt_d, bad_value, outside, too_fast);
+}
+
+namespace {
+std::string seconds(double s) {
+  std::ostringstream o;
+  o << std::setprecision(3) << s << " s";
+  return o.str();
+}
+}  // namespace
+
+std::string dt_against_limits(double dt, const StepLimits& lim) {
+  std::ostringstream msg;
+  const double suggested = 0.9 * std::min(lim.min(), dt);
+  msg << "dt = " << seconds(dt);
+  if (dt > lim.min())
+    msg << " exceeds the " << lim.limiting() << " limit " << seconds(lim.min());
+  else
+    msg << " was within the CFL, viscous and force limits (smallest: " << lim.limiting() << " "
+        << seconds(lim.min()) << ")";
+  msg << " at the start of this step (CFL 0.2 h / (c + v_max) = " << seconds(lim.cfl)
+      << ", viscous 0.03 h^2 rho0 / mu = " << seconds(lim.viscous)
+      << ", force 0.177 sqrt(h / a_max) = " << seconds(lim.force)
+      << "); use --set time.dt=" << std::setprecision(2) << suggested << " or smaller";
+  return msg.str();
+}
+
+bool Simulation::any_neighbours() const {
+  return std::any_of(nb_end_.begin(), nb_end_.end(), [](uint32_t used) { return used > 0; });
+}
+
+void Simulation::refuse_far_above_cfl(double dt) const {
+  const double c = std::sqrt(double(scene_.fluid.stiffness)), h = kernels_.h;
+  if (c * dt <= 2 * h || !any_neighbours()) return;
+  const double cfl = 0.2 * h / c;
+  std::ostringstream msg;
+  msg << "step " << steps_ + 1 << " (t = " << time_ << " s): dt = " << seconds(dt)
+      << " exceeds the CFL limit " << seconds(cfl) << " for this scene (0.2 h / c, h = " << h
+      << " m, c = sqrt(fluid.stiffness) = " << std::setprecision(4) << c << " m/s) "
+      << std::setprecision(3) << dt / cfl
+      << " times over: a sound wave would cross the kernel support twice in one step, and from "
+         "10 times over an explicit step blows up within a few steps; refused before moving "
+         "anything. Use --set time.dt="
+      << std::setprecision(2) << 0.9 * cfl << " or smaller";
+  throw UnstableError(msg.str(), steps_ + 1, time_, -1, UnstableError::Cause::DtAboveCfl);
 }
 
 void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside,
@@ -267,13 +316,15 @@ void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside,
     msg << " moved " << length(v[k]) * dt << " m in one step (speed " << length(v[k])
         << " m/s), farther than the kernel support h = " << kernels_.h << " m";
   // The velocities are already blown up; the limits worth quoting are those of the state the
-  // step started from: the sound-speed CFL and the force limit of its accelerations.
+  // step started from (its accelerations are still in place, its top speed was kept).
   StepLimits lim = limits();
-  lim.cfl = 0.2 * kernels_.h / lim.sound_speed;
-  msg << ". The stable step at the start of this step was about " << lim.min() << " s ("
-      << lim.limiting() << " limit); use --set time.dt=" << std::setprecision(2) << 0.9 * lim.min()
-      << " or smaller";
-  throw UnstableError(msg.str(), steps_, time_, who);
+  lim.max_speed = start_speed_;
+  lim.cfl = 0.2 * kernels_.h / (lim.sound_speed + start_speed_);
+  msg << ". " << dt_against_limits(dt, lim);
+  using Cause = UnstableError::Cause;
+  throw UnstableError(
+      msg.str(), steps_, time_, who,
+      nonfinite ? Cause::NonFinite : (outside != none ? Cause::LeftDomain : Cause::MovedTooFar));
 }
 
 void Simulation::evaluate() {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "solver/grid.h"
 #include "solver/kernels.h"
@@ -42,14 +43,36 @@ struct StepLimits {
   const char* limiting() const;  // "CFL", "viscous" or "force"
 };
 
+// "dt = 0.05 s exceeds the force limit 0.004 s at the start of this step (CFL ..., viscous ...,
+// force ...); use --set time.dt=0.0036 or smaller": the sentence a failed step check ends with.
+std::string dt_against_limits(double dt, const StepLimits& limits);
+
 class Simulation {
  public:
   // scene must have been resolve()d. threads: OpenMP threads for the particle loops (>= 1).
   Simulation(const SceneDef& scene, int threads);
 
-  // Advances by dt seconds. Throws UnstableError naming the step, the cause and a particle when
-  // the new state has a non-finite value, a particle outside the domain, or a particle that
-  // moved farther than h in the step (the scheme has lost stability).
+  // Advances by dt seconds. Every step is checked, and a failed check throws UnstableError
+  // (solver/errors.h) naming the step, the cause, a particle, the limit dt broke and a dt to use:
+  //  * before anything moves: c dt > 2 h, c = sqrt(k) the speed of sound, while some particle
+  //    has a neighbour (so pressure acts). That is 10 times the CFL limit 0.2 h / c: a sound
+  //    wave would cross the kernel support twice in one step. Measured (tests/solver/
+  //    stability_test.cpp's tank and the seed scene): at 10x every scene blew up within 6 steps,
+  //    at 30x within the first; at 7x within 25; 5.5x survived 1000 steps in the tank with the
+  //    pressure clamp. So from 10x no frame after the first few could be trusted anyway, and
+  //    refusing the step gives the cause itself rather than its symptoms, with the state kept.
+  //    Below 10x a run may survive (the 0.2 is conservative), so it runs and is stopped when it
+  //    goes wrong.
+  //  * after the step: a non-finite position, velocity or density; a particle outside the
+  //    domain; a particle that moved farther than h (it outran every neighbour it could
+  //    interact with: CFL number above 1). The message compares dt with the CFL, viscous and
+  //    force limits of the state the step started from and names the one it exceeds.
+  // Not checked: density against a band around rho0. Low density is normal (a lone particle
+  // has only its self-density, 1.57 (spacing/h)^3 rho0; free surfaces and spray sit between),
+  // and high density saturates: particles pressed into a wall pile up in a plane, measured at
+  // most 6.7 rho0 even for k = 0.01 m^2/s^2 under 1000 g, while the seed scene (k = 8) reaches
+  // 6.6 rho0 by design. A band that would stop nonsense would stop the seed scene; one that
+  // spares it never fires. tests/solver/stability_test.cpp states the band of every scene.
   void step(double dt);
 
   // Neighbours, densities, pressures and accelerations for the current positions, without moving
@@ -76,6 +99,8 @@ class Simulation {
   void compute_accelerations();
   float wall_density_(float x, float y, float z) const;
   void integrate(double dt);
+  bool any_neighbours() const;  // after compute_density: some particle has one within h
+  void refuse_far_above_cfl(double dt) const;  // the check before a step moves anything
   [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside,
                                  int32_t too_fast) const;
 
@@ -87,6 +112,7 @@ class Simulation {
   double time_ = 0;
   int64_t steps_ = 0;
   PhaseTimes times_;
+  double start_speed_ = 0;  // max |v| at the start of the last step, m/s (for report_fault)
   std::vector<float> px_, py_, pz_, vx_, vy_, vz_;  // split copies, refreshed every step
   // Neighbours found by the density pass, reused by the force pass: chunk q covers particles
   // chunk_start_[q] .. chunk_start_[q+1]; particle i's list is nb_[q][nb_begin_[i] .. next),

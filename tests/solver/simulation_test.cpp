@@ -340,35 +340,35 @@ TEST(Simulation, NanPositionStopsWithStepAndCause) {
 }
 
 // k = 1e6 (speed of sound 1000 m/s) with the seed's dt = 0.015 s: the CFL limit is
-// 0.2 h / c = 1.2e-4 s, a hundred times smaller. The first step already sends particles at
-// tens of km/s into the walls and compresses the fluid many times over; the step check must
-// stop the run within a few steps, naming the step and the cause.
+// 0.2 h / c = 1.2e-4 s, a hundred times smaller, so c dt > 2 h: the step is refused before it moves
+// anything (solver/simulation.h), naming the CFL limit and a dt below it, and the state is kept.
 TEST(Simulation, WildlyUnstableDtStops) {
   SceneDef s = small_block();
   s.fluid.stiffness = 1e6f;
   resolve(s);
   Simulation sim(s, 2);
-  const int max_steps = 5;
+  std::vector<Vec3> before = sim.particles().position;
   try {
-    for (int k = 0; k < max_steps; ++k) sim.step(s.time.dt);
-    FAIL() << "no UnstableError in " << max_steps << " steps; max speed " << sim.limits().max_speed
-           << " m/s, stable dt about " << sim.limits().min() << " s vs dt = " << s.time.dt
-           << " s, kinetic energy " << sim.kinetic_energy() << " J";
+    sim.step(s.time.dt);
+    FAIL() << "dt = 125x the CFL limit must be refused";
   } catch (const UnstableError& e) {
     const std::string what = e.what();
-    EXPECT_EQ(e.step, sim.steps());
-    EXPECT_NE(what.find("step " + std::to_string(e.step) + " "), std::string::npos) << what;
-    // The cause is one the step check knows, and the message says what dt would be stable:
-    // a positive value below the one used.
-    EXPECT_TRUE(what.find("non-finite") != std::string::npos ||
-                what.find("left the domain") != std::string::npos ||
-                what.find("farther than the kernel support") != std::string::npos)
-        << what;
+    EXPECT_EQ(e.step, 1);
+    EXPECT_EQ(sim.steps(), 0);
+    EXPECT_EQ(e.time, 0.0);
+    EXPECT_EQ(e.cause, UnstableError::Cause::DtAboveCfl);
+    EXPECT_NE(what.find("step 1 "), std::string::npos) << what;
+    EXPECT_NE(what.find("exceeds the CFL limit 0.00012 s"), std::string::npos) << what;
     const std::size_t at = what.find("time.dt=");
     ASSERT_NE(at, std::string::npos) << what;
     const double suggested = std::strtod(what.c_str() + at + 8, nullptr);
     EXPECT_GT(suggested, 0.0) << what;
-    EXPECT_LT(suggested, s.time.dt) << what;
+    EXPECT_LT(suggested, 0.2 * s.particles.support_radius / 1000.0) << what;
+    // Reordered for locality by the neighbour search, but not moved.
+    const Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      EXPECT_EQ(p.position[i], before[std::size_t(p.id[i])])
+          << "a refused step moved particle " << p.id[i];
   }
 }
 
