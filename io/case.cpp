@@ -489,6 +489,32 @@ void check_consistency(const Case& c, const Reader& r) {
   if (s.time.end / s.time.dt > 1e10)
     r.fail("time.end / time.dt = " + Reader::num(s.time.end / s.time.dt) +
            " steps: at most 1e10 are allowed");
+  {
+    // The solver keeps positions in float. Far from the origin a float cannot resolve a step's
+    // motion: at 1e4 m it resolves 0.98 mm, and a 1 cm tank there drifts a quarter spacing from
+    // the same tank at the origin in 50 steps (tests/solver/stability_test.cpp). Working relative
+    // to the domain's corner would not help the output, whose points are float32 as well.
+    // Allowed: a resolution of at most 1/1000 of the spacing (the drift of that is 0.02 spacings
+    // in 50 steps), i.e. about 8000 spacings from the origin.
+    float far = 0;
+    for (int a = 0; a < 3; ++a)
+      far = std::max({far, std::abs(s.domain.min[a]), std::abs(s.domain.max[a])});
+    const double resolution = double(std::nextafter(far, INFINITY)) - double(far);
+    if (resolution > 1e-3 * s.particles.spacing) {
+      // Floats in [2^e, 2^(e+1)) are 2^(e-23) apart: the reach is the power of two below which
+      // that spacing stays within the allowed resolution.
+      const double reach =
+          std::ldexp(1.0, int(std::floor(std::log2(1e-3 * s.particles.spacing))) + 24);
+      r.fail("domain.min/max reach " + Reader::num(far) +
+             " m from the origin, where a float position resolves " + Reader::num(resolution) +
+             " m, more than 1/1000 of particles.spacing = " + Reader::num(s.particles.spacing) +
+             " m: the solver's single-precision positions could not follow the flow; allowed "
+             "coordinates below " +
+             Reader::num(reach) +
+             " m at this spacing: move the domain near the origin (and translate the result in "
+             "ParaView with a Transform filter)");
+    }
+  }
 }
 
 // ---- writing -------------------------------------------------------------------------------

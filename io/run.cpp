@@ -1,5 +1,7 @@
 #include "io/run.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -195,11 +197,21 @@ RunReport run_case(const Case& c, const RunOptions& o) {
 
   // Frames of an earlier run in this folder would be mistaken for this one's (a file series
   // opened by pattern): remove the files sph names NNNNNN.vtp/.vtu/.ply/.obj, nothing else.
+  // A killed run also leaves the temporary files it was filling (vtk_io.h's temporary_for:
+  // ".NAME.tmpPID"); they are never taken for frames (hidden, another extension) and go too.
   std::size_t stale = 0;
-  for (const char* sub : {"particles", "surface"}) {
+  for (const char* sub : {"", "particles", "surface"}) {
     if (!fs::is_directory(o.out / sub, ec)) continue;
     for (const auto& e : fs::directory_iterator(o.out / sub, ec)) {
       const std::string name = e.path().filename().string();
+      const std::size_t tmp = name.rfind(".tmp");
+      if (name.size() > 1 && name[0] == '.' && tmp != std::string::npos && tmp + 4 < name.size() &&
+          std::all_of(name.begin() + long(tmp) + 4, name.end(), ::isdigit) &&
+          name.substr(tmp + 4) != std::to_string(getpid())) {
+        if (fs::remove(e.path(), ec)) ++stale;
+        continue;
+      }
+      if (*sub == '\0') continue;
       const std::string stem = e.path().stem().string(), ext = e.path().extension().string();
       const bool ours = stem.size() >= 6 && std::all_of(stem.begin(), stem.end(), ::isdigit) &&
                         (ext == ".vtp" || ext == ".vtu" || ext == ".ply" || ext == ".obj");

@@ -495,3 +495,34 @@ TEST(Case, SetSurfaceToAnObjectTurnsTheSurfaceOn) {
 
 }  // namespace
 }  // namespace sph::io
+
+namespace sph::io {
+namespace {
+
+// Float positions far from the origin cannot follow the flow (tests/solver/stability_test.cpp):
+// a fine scene 10 km out is bad input naming the domain, the resolution and the allowed reach;
+// the same scene with a 1 m spacing there, and the fine one at the origin, load.
+TEST(Case, FineSceneFarFromTheOriginIsRefused) {
+  const std::string far =
+      R"({"domain": {"min": [10000, 10000, 10000], "max": [10000.2, 10000.2, 10000.1]},
+    "particles": {"spacing": 0.01, "radius": 0.005, "support_radius": 0.02,
+                  "blocks": [{"min": [10000, 10000, 10000], "max": [10000.1, 10000.1, 10000.1]}]}})";
+  const std::string msg = error_of(far);
+  EXPECT_CONTAINS(msg, "domain.min/max reach 10000.2 m from the origin");
+  EXPECT_CONTAINS(msg, "resolves 0.0009765625 m");
+  EXPECT_CONTAINS(msg, "particles.spacing = 0.01");
+  EXPECT_CONTAINS(msg, "allowed coordinates below 128 m at this spacing");
+  const std::string coarse =
+      R"({"domain": {"min": [10000, 10000, 10000], "max": [10016, 10016, 10008]},
+    "particles": {"spacing": 1, "radius": 0.5, "support_radius": 2,
+                  "blocks": [{"min": [10000, 10000, 10000], "max": [10008, 10008, 10008]}]}})";
+  EXPECT_NO_THROW(parse_case(coarse, "test.json"));
+  // At the default spacing 0.01 m: floats below 128 m are 7.6e-6 m apart (allowed), from 128 m
+  // 1.5e-5 m (not).
+  EXPECT_NO_THROW(parse_case(R"({"domain": {"min": [0, 0, 0], "max": [127, 1, 1]}})", "test.json"));
+  EXPECT_NE(error_of(R"({"domain": {"min": [-128, 0, 0], "max": [1, 1, 1]}})").find("128 m from"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace sph::io
