@@ -167,14 +167,14 @@ TEST_F(Cli, RejectedRunDoesNotCreateTheOutputFolder) {
 
 TEST_F(Cli, UnstableRunStopsWithStatus3NamingStepAndCauseAndKeepsFrames) {
   const fs::path out = dir_ / "out";
-  // Absurdly stiff with a huge step: the first step throws particles far beyond h.
+  // Absurdly stiff with a huge step (c dt = 1000 h): refused at step 1 before anything moves.
   const Result r =
       run(kSph + " run " + seed() + " -o " + out.string() +
           " --set fluid.stiffness=1e9 --set time.dt=0.02 --set time.frame_interval=0.02"
           " --set time.end=1");
   EXPECT_EQ(r.status, 3) << r.out;
   EXPECT_NE(r.out.find("step "), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("farther than the kernel support"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("exceeds the CFL limit"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("--set time.dt="), std::string::npos) << r.out;
   // Frame 0 was written before the blow-up and is listed in a well-formed collection.
   const std::string pvd = slurp(out / "particles.pvd");
