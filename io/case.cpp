@@ -13,6 +13,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "io/mesh_shape.h"
 #include "solver/kernels.h"
 
 namespace sph::io {
@@ -92,6 +93,7 @@ void describe(V& v, Case& c) {
   v.boxes("particles.blocks", s.particles.blocks, "m", "boxes filled with fluid at t = 0");
   v.vec3("particles.initial_velocity", s.particles.initial_velocity, "m/s", Range{-1e5, 1e5},
          "velocity of every particle at t = 0");
+  v.obstacles("obstacles", s.obstacles, "m", "solids in the domain: box, sphere, cylinder, mesh");
   v.vec3("gravity", s.gravity, "m/s^2", Range{-1e5, 1e5}, "gravitational acceleration (y is up)");
   v.number("walls.damping", s.wall_damping, "1", Range{0, 1},
            "fraction of the normal speed a wall reflects");
@@ -126,6 +128,24 @@ void describe(V& v, Case& c) {
            "also write each surface frame as .ply or .obj");
   }
 }
+
+// The keys of each obstacle type, "type" first; the first `required` of them must be given.
+struct ObstacleKeys {
+  const char* type;
+  std::vector<std::string> keys;
+  std::size_t required;
+};
+const std::vector<ObstacleKeys>& obstacle_types() {
+  static const std::vector<ObstacleKeys> types = {
+      {"box", {"type", "min", "max"}, 3},
+      {"sphere", {"type", "centre", "radius"}, 3},
+      {"cylinder", {"type", "base_centre", "radius", "height", "axis"}, 4},
+      {"mesh", {"type", "file", "scale", "translate"}, 2},
+  };
+  return types;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b);
 
 // ---- reading -------------------------------------------------------------------------------
 
@@ -220,6 +240,19 @@ class Reader {
       out.push_back(box);
     }
   }
+  // Each obstacle's parameters, then its shape (a mesh file is read here, relative paths from
+  // the case file's folder).
+  void obstacles(const std::string& key, std::vector<ObstacleDef>& out, const char* unit,
+                 const char*) {
+    const json* j = find(key);
+    if (!j) return;
+    if (!j->is_array())
+      fail(key + " must be an array of {\"type\": \"box\" | \"sphere\" | \"cylinder\" | " +
+           "\"mesh\", ...}, got " + type_name(*j));
+    out.clear();
+    for (std::size_t i = 0; i < j->size(); ++i)
+      out.push_back(read_obstacle(key + "[" + std::to_string(i) + "]", (*j)[i], unit));
+  }
 
   const std::set<std::string>& known() const { return known_; }
   // Messages start with the key path they are about: when a --set gave that key, name it.
@@ -264,6 +297,85 @@ class Reader {
       fail(key + " = " + num(x) + " is out of range: allowed " + r.text(key) +
            (std::string(unit) == "1" ? std::string() : " (" + std::string(unit) + ")"));
   }
+  double read_number(const std::string& key, const json& j, const char* unit, Range r) const {
+    if (!j.is_number())
+      fail(key + " must be a number (" + unit + "), got " + type_name(j) + " " + show(j));
+    check_range(key, j.get<double>(), unit, r);
+    check_range(key, double(static_cast<float>(j.get<double>())), unit, r);
+    return j.get<double>();
+  }
+  ObstacleDef read_obstacle(const std::string& k, const json& o, const char* unit) const {
+    std::string types;
+    for (const ObstacleKeys& t : obstacle_types())
+      types += (types.empty() ? "\"" : ", \"") + std::string(t.type) + "\"";
+    if (!o.is_object()) fail(k + " must be an object {\"type\": ..., ...}, got " + show(o));
+    if (!o.contains("type")) fail(k + " needs a \"type\": one of " + types);
+    if (!o["type"].is_string())
+      fail(k + ".type must be a string (one of " + types + "), got " + show(o["type"]));
+    ObstacleDef d;
+    d.type = o["type"].get<std::string>();
+    const auto t = std::find_if(obstacle_types().begin(), obstacle_types().end(),
+                                [&](const ObstacleKeys& x) { return d.type == x.type; });
+    if (t == obstacle_types().end())
+      fail(k + ".type = \"" + d.type + "\" is not allowed: use one of " + types);
+    std::string keys;
+    for (const std::string& name : t->keys) keys += (keys.empty() ? "\"" : ", \"") + name + "\"";
+    for (const auto& [name, _] : o.items())
+      if (std::find(t->keys.begin(), t->keys.end(), name) == t->keys.end()) {
+        std::string hint;
+        for (const std::string& known : t->keys)
+          if (edit_distance(name, known) <= std::max<std::size_t>(2, name.size() / 3))
+            hint = " (did you mean " + known + "?)";
+        fail("unknown key " + k + "." + name + hint + ": a " + d.type + " has " + keys);
+      }
+    for (std::size_t r = 1; r < t->required; ++r)
+      if (!o.contains(t->keys[r])) fail(k + " (a " + d.type + ") needs \"" + t->keys[r] + "\"");
+    const Range coord{-1e7, 1e7}, length_r = open_lo(0, 1e5);
+    auto vec = [&](const char* name) { return read_vec3(k + "." + name, o[name], unit, coord); };
+    auto len = [&](const char* name) {
+      return float(read_number(k + "." + name, o[name], unit, length_r));
+    };
+    try {
+      if (d.type == "box") {
+        d.box = {vec("min"), vec("max")};
+        for (int a = 0; a < 3; ++a)
+          if (!(d.box.min[a] < d.box.max[a]))
+            fail(k + ": min must be below max on every axis (axis " + "xyz"[a] + ": " +
+                 num(d.box.min[a]) + " >= " + num(d.box.max[a]) + ")");
+        d.shape = make_box(d.box);
+      } else if (d.type == "sphere") {
+        d.centre = vec("centre");
+        d.radius = len("radius");
+        d.shape = make_sphere(d.centre, d.radius);
+      } else if (d.type == "cylinder") {
+        d.centre = vec("base_centre");
+        d.radius = len("radius");
+        d.height = len("height");
+        if (o.contains("axis")) d.axis = vec("axis");
+        if (!(length(d.axis) > 1e-6f))
+          fail(k + ".axis = " + show(o["axis"]) + " has no direction: give a non-zero vector");
+        d.shape = make_cylinder(d.centre, d.axis, d.radius, d.height);
+      } else {
+        if (!o["file"].is_string() || o["file"].get<std::string>().empty())
+          fail(k + ".file must be the path of a .stl, .obj or .ply file, got " + show(o["file"]));
+        if (o.contains("scale"))
+          d.scale = float(read_number(k + ".scale", o["scale"], "1", open_lo(0, 1e6)));
+        if (o.contains("translate")) d.translate = vec("translate");
+        const std::filesystem::path given = o["file"].get<std::string>();
+        d.file = std::filesystem::absolute(std::filesystem::path(source_).parent_path() / given)
+                     .lexically_normal()
+                     .string();
+        try {
+          d.shape = load_mesh_shape(d.file, d.scale, d.translate);
+        } catch (const MeshError& e) {
+          fail(k + ".file = \"" + given.string() + "\": " + e.what());
+        }
+      }
+    } catch (const std::invalid_argument& e) {  // the shape refused what passed the checks
+      fail(k + ": " + e.what());
+    }
+    return d;
+  }
   Vec3 read_vec3(const std::string& key, const json& j, const char* unit, Range r) const {
     if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() ||
         !j[2].is_number())
@@ -295,6 +407,9 @@ struct KeyCollector {
   }
   void boolean(const std::string& k, bool&, const char*) { keys.push_back(k); }
   void boxes(const std::string& k, std::vector<Box>&, const char*, const char*) {
+    keys.push_back(k);
+  }
+  void obstacles(const std::string& k, std::vector<ObstacleDef>&, const char*, const char*) {
     keys.push_back(k);
   }
   bool section(const std::string&, bool&) { return true; }
@@ -452,6 +567,21 @@ void check_consistency(const Case& c, const Reader& r) {
              Reader::num(s.domain.max.x) + ", " + Reader::num(s.domain.max.y) + ", " +
              Reader::num(s.domain.max.z) + "]: every block must lie within the domain");
   }
+  for (std::size_t i = 0; i < s.obstacles.size(); ++i) {
+    if (!s.obstacles[i].shape) continue;
+    const Box b = s.obstacles[i].shape->bounds();
+    // Rounding slack: a mesh's box is computed in double and stored as float.
+    const float slack = 1e-6f * length(s.domain.size());
+    const Box room{s.domain.min - Vec3{slack, slack, slack},
+                   s.domain.max + Vec3{slack, slack, slack}};
+    auto v = [](Vec3 p) {
+      return "[" + Reader::num(p.x) + ", " + Reader::num(p.y) + ", " + Reader::num(p.z) + "]";
+    };
+    if (!room.contains(b.min) || !room.contains(b.max))
+      r.fail("obstacles[" + std::to_string(i) + "] (" + s.obstacles[i].type + ") spans " +
+             v(b.min) + " .. " + v(b.max) + ", outside the domain " + v(s.domain.min) + " .. " +
+             v(s.domain.max) + ": every obstacle must lie within the domain");
+  }
   if (s.particles.support_radius < s.particles.spacing)
     r.fail("particles.support_radius = " + Reader::num(s.particles.support_radius) +
            " is below particles.spacing = " + Reader::num(s.particles.spacing) +
@@ -515,6 +645,25 @@ class Writer {
                    {"max", {clean(b.max.x), clean(b.max.y), clean(b.max.z)}}});
     at(k) = a;
   }
+  void obstacles(const std::string& k, std::vector<ObstacleDef>& v, const char*, const char*) {
+    auto vec = [](Vec3 p) { return json::array({clean(p.x), clean(p.y), clean(p.z)}); };
+    json a = json::array();
+    for (const ObstacleDef& o : v) {
+      json j = {{"type", o.type}};
+      if (o.type == "box") {
+        j["min"] = vec(o.box.min), j["max"] = vec(o.box.max);
+      } else if (o.type == "sphere") {
+        j["centre"] = vec(o.centre), j["radius"] = clean(o.radius);
+      } else if (o.type == "cylinder") {
+        j["base_centre"] = vec(o.centre), j["radius"] = clean(o.radius);
+        j["height"] = clean(o.height), j["axis"] = vec(o.axis);
+      } else {  // the path as resolved (absolute), so the written case reads from anywhere
+        j["file"] = o.file, j["scale"] = clean(o.scale), j["translate"] = vec(o.translate);
+      }
+      a.push_back(j);
+    }
+    at(k) = a;
+  }
 
  private:
   json& at(const std::string& key) {
@@ -559,6 +708,13 @@ class Describer {
     line(k, std::to_string(v.size()) + " block(s)", unit, "", doc);
     for (std::size_t i = 0; i < v.size(); ++i)
       line(k + "[" + std::to_string(i) + "]", vec(v[i].min) + " .. " + vec(v[i].max), unit, "", "");
+  }
+  void obstacles(const std::string& k, std::vector<ObstacleDef>& v, const char* unit,
+                 const char* doc) {
+    line(k, std::to_string(v.size()) + " obstacle(s)", unit, "", doc);
+    for (std::size_t i = 0; i < v.size(); ++i)
+      out << "  " << k << "[" << i << "]  "
+          << (v[i].shape ? v[i].shape->describe() : v[i].type + " (no shape)") << "\n";
   }
 
  private:

@@ -4,6 +4,11 @@
 // and a valid range here, and an unknown key, a wrong type or an out-of-range value is a
 // CaseError naming the key path, the value and what is allowed. `--set key.path=value`
 // overrides go through the same checks. Nothing here touches the file system beyond reading.
+//
+// Obstacles ("obstacles": [{"type": "box" | "sphere" | "cylinder" | "mesh", ...}, ...]) get their
+// shape built while loading; a mesh file is read then (io/mesh_shape.h), its path resolved
+// against the folder of the case file (of source_name, for parse_case) and kept absolute, so a
+// resolved case reads back from anywhere. A missing, unreadable or open mesh is a CaseError.
 #pragma once
 
 #include <filesystem>

@@ -5,8 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
+
+#include "temp_dir.h"
 
 namespace sph::io {
 namespace {
@@ -491,6 +494,172 @@ TEST(Case, SetSurfaceToAnObjectTurnsTheSurfaceOn) {
   EXPECT_TRUE(iso.surface_enabled);
   EXPECT_FLOAT_EQ(iso.surface.iso, 0.4f);
   EXPECT_NE(error_of("{}", {"surface=3"}).find("surface"), std::string::npos);
+}
+
+// ---- obstacles -----------------------------------------------------------------------------
+
+// A unit-free cube [lo, hi] as an .obj: 8 vertices, 12 outward triangles; open = without one.
+void write_cube_obj(const fs::path& p, Vec3 lo, Vec3 hi, bool open = false) {
+  fs::create_directories(p.parent_path());
+  std::ofstream o(p);
+  for (int k = 0; k < 8; ++k)
+    o << "v " << (k & 1 ? hi.x : lo.x) << " " << (k & 2 ? hi.y : lo.y) << " "
+      << (k & 4 ? hi.z : lo.z) << "\n";
+  const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (int f = 0; f < 6; ++f) {
+    o << "f " << faces[f][0] + 1 << " " << faces[f][1] + 1 << " " << faces[f][2] + 1 << "\n";
+    if (!(open && f == 5))
+      o << "f " << faces[f][0] + 1 << " " << faces[f][2] + 1 << " " << faces[f][3] + 1 << "\n";
+  }
+}
+
+// A case in a folder of its own, with obstacles `obstacles` (JSON text) in a 1 m box.
+std::string obstacle_case(const std::string& obstacles) {
+  return R"({"domain": {"min": [0, 0, 0], "max": [1, 1, 1]},
+             "particles": {"spacing": 0.05, "radius": 0.02, "support_radius": 0.1,
+                           "blocks": [{"min": [0, 0.6, 0], "max": [0.2, 0.8, 0.2]}]},
+             "obstacles": )" +
+         obstacles + "}";
+}
+
+std::string load_error(const fs::path& file, const std::vector<std::string>& overrides = {}) {
+  try {
+    load_case(file, overrides);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no CaseError for " << file;
+  return "";
+}
+
+TEST(CaseObstacles, EveryTypeIsReadAndItsShapeBuilt) {
+  test::TempDir dir("case");
+  write_cube_obj(dir / "meshes" / "cube.obj", {0, 0, 0}, {1, 1, 1});
+  test::write_bytes(dir / "case.json", obstacle_case(R"([
+      {"type": "box", "min": [0.3, 0, 0.3], "max": [0.5, 0.2, 0.5]},
+      {"type": "sphere", "centre": [0.7, 0.3, 0.5], "radius": 0.1},
+      {"type": "cylinder", "base_centre": [0.5, 0, 0.8], "axis": [0, 2, 0], "radius": 0.05,
+       "height": 0.3},
+      {"type": "cylinder", "base_centre": [0.1, 0.1, 0.5], "radius": 0.05, "height": 0.1},
+      {"type": "mesh", "file": "meshes/cube.obj", "scale": 0.1, "translate": [0.8, 0, 0.1]}])"));
+  const Case c = load_case(dir / "case.json");
+  const auto& o = c.scene.obstacles;
+  ASSERT_EQ(o.size(), 5u);
+  for (const ObstacleDef& d : o) ASSERT_TRUE(d.shape) << d.type;
+  EXPECT_EQ(o[0].type, "box");
+  expect_same_vec(o[0].box.max, {0.5f, 0.2f, 0.5f}, "box max");
+  EXPECT_NEAR(o[0].shape->signed_distance({0.4f, 0.3f, 0.4f}, nullptr), 0.1f, 1e-6f);
+  EXPECT_EQ(o[1].radius, 0.1f);
+  EXPECT_NEAR(o[1].shape->signed_distance({0.7f, 0.3f, 0.5f}, nullptr), -0.1f, 1e-6f);
+  expect_same_vec(o[2].axis, {0, 2, 0}, "axis as written");
+  EXPECT_NEAR(o[2].shape->signed_distance({0.5f, 0.4f, 0.8f}, nullptr), 0.1f, 1e-6f);
+  expect_same_vec(o[3].axis, {0, 1, 0}, "default axis");
+  // The mesh: its path made absolute from the case file's folder, scaled then moved.
+  EXPECT_TRUE(fs::path(o[4].file).is_absolute());
+  EXPECT_TRUE(fs::equivalent(o[4].file, dir / "meshes" / "cube.obj"));
+  EXPECT_EQ(o[4].scale, 0.1f);
+  EXPECT_NEAR(o[4].shape->signed_distance({0.85f, 0.15f, 0.15f}, nullptr), 0.05f, 1e-6f);
+  EXPECT_NEAR(o[4].shape->signed_distance({0.85f, 0.05f, 0.15f}, nullptr), -0.05f, 1e-6f);
+  // sph info lists them, one line each, with what each shape says of itself.
+  const std::string info = describe_parameters(c);
+  EXPECT_CONTAINS(info, "5 obstacle(s)");
+  EXPECT_CONTAINS(info, "obstacles[1]  sphere centre (0.7, 0.3, 0.5) radius 0.1");
+  EXPECT_CONTAINS(info, "obstacles[4]  mesh " + o[4].file + ": 12 triangles");
+}
+
+TEST(CaseObstacles, ResolvedJsonRoundTripsAndReadsFromAnotherFolder) {
+  test::TempDir dir("case"), elsewhere("case");
+  write_cube_obj(dir / "cube.obj", {0, 0, 0}, {1, 1, 1});
+  test::write_bytes(dir / "case.json", obstacle_case(R"([
+      {"type": "cylinder", "base_centre": [0.5, 0.1, 0.8], "axis": [0.1, 1, 0], "radius": 0.05,
+       "height": 0.3},
+      {"type": "mesh", "file": "cube.obj", "scale": 0.1, "translate": [0.8, 0, 0.1]}])"));
+  const Case c = load_case(dir / "case.json");
+  test::write_bytes(elsewhere / "case.json", resolved_json(c));
+  const Case back = load_case(elsewhere / "case.json");
+  expect_same_case(back, c);
+  ASSERT_EQ(back.scene.obstacles.size(), 2u);
+  const ObstacleDef &a = c.scene.obstacles[0], &b = back.scene.obstacles[0];
+  EXPECT_EQ(a.type, b.type);
+  expect_same_vec(a.centre, b.centre, "base_centre");
+  expect_same_vec(a.axis, b.axis, "axis");
+  EXPECT_EQ(a.radius, b.radius);
+  EXPECT_EQ(a.height, b.height);
+  const ObstacleDef &m = c.scene.obstacles[1], &n = back.scene.obstacles[1];
+  EXPECT_EQ(m.file, n.file);
+  EXPECT_EQ(m.scale, n.scale);
+  expect_same_vec(m.translate, n.translate, "translate");
+  EXPECT_EQ(m.shape->describe(), n.shape->describe());
+  // And the written form is the documented one.
+  EXPECT_CONTAINS(resolved_json(c), "\"base_centre\"");
+  EXPECT_CONTAINS(resolved_json(c), "\"file\": \"" + m.file + "\"");
+}
+
+TEST(CaseObstacles, BadValuesNameTheObstacleKeyAndWhatIsAllowed) {
+  auto err = [](const std::string& obstacles) { return error_of(obstacle_case(obstacles)); };
+  EXPECT_CONTAINS(err(R"([{"type": "sphere", "centre": [0.5, 0.5, 0.5], "radius": 0.1},
+                          {"type": "sphere", "centre": [0.5, 0.5, 0.5], "radius": -1}])"),
+                  "obstacles[1].radius = -1 is out of range: allowed 0 < obstacles[1].radius");
+  EXPECT_CONTAINS(err(R"([{"type": "sphere", "centre": [0.5, 0.5, 0.5], "radus": 0.1}])"),
+                  "unknown key obstacles[0].radus (did you mean radius?): a sphere has "
+                  "\"type\", \"centre\", \"radius\"");
+  EXPECT_CONTAINS(err(R"([{"type": "sphere", "center": [0.5, 0.5, 0.5], "radius": 0.1}])"),
+                  "(did you mean centre?)");
+  EXPECT_CONTAINS(err(R"([{"type": "cone"}])"),
+                  "obstacles[0].type = \"cone\" is not allowed: use one of \"box\", \"sphere\", "
+                  "\"cylinder\", \"mesh\"");
+  EXPECT_CONTAINS(err(R"([{"min": [0, 0, 0], "max": [1, 1, 1]}])"),
+                  "obstacles[0] needs a \"type\"");
+  EXPECT_CONTAINS(err(R"([{"type": "cylinder", "base_centre": [0.5, 0, 0.5], "radius": 0.1}])"),
+                  "obstacles[0] (a cylinder) needs \"height\"");
+  EXPECT_CONTAINS(err(R"([{"type": "cylinder", "base_centre": [0.5, 0, 0.5], "radius": 0.1,
+                           "height": 0.2, "axis": [0, 0, 0]}])"),
+                  "obstacles[0].axis = [0,0,0] has no direction");
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.5, 0, 0], "max": [0.4, 1, 1]}])"),
+                  "obstacles[0]: min must be below max on every axis (axis x");
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0, 0], "max": [1, 1, 1]}])"),
+                  "obstacles[0].min must be an array of 3 numbers");
+  EXPECT_CONTAINS(err(R"([{"type": "sphere", "centre": [0.5, 0.5, 0.5], "radius": "big"}])"),
+                  "obstacles[0].radius must be a number (m), got a string \"big\"");
+  EXPECT_CONTAINS(err(R"({"type": "box"})"), "obstacles must be an array of {\"type\"");
+  EXPECT_CONTAINS(err(R"([3])"), "obstacles[0] must be an object");
+  // Inside the domain: a sphere poking through the floor.
+  EXPECT_CONTAINS(err(R"([{"type": "sphere", "centre": [0.5, 0.05, 0.5], "radius": 0.1}])"),
+                  "obstacles[0] (sphere) spans [0.4, -0.05, 0.4] .. [0.6, 0.15, 0.6], outside "
+                  "the domain [0, 0, 0] .. [1, 1, 1]");
+  EXPECT_CONTAINS(err(R"([{"type": "mesh", "file": "x.obj", "scale": 0}])"),
+                  "obstacles[0].scale = 0 is out of range");
+}
+
+TEST(CaseObstacles, MeshFileProblemsAreCaseErrorsNamingThePath) {
+  test::TempDir dir("case");
+  auto with_mesh = [&](const std::string& file) {
+    test::write_bytes(dir / "case.json",
+                      obstacle_case(R"([{"type": "mesh", "file": ")" + file + "\"}]"));
+    return load_error(dir / "case.json");
+  };
+  const std::string missing = with_mesh("meshes/glass.obj");
+  EXPECT_CONTAINS(missing, "obstacles[0].file = \"meshes/glass.obj\"");
+  EXPECT_CONTAINS(missing, (dir / "meshes" / "glass.obj").string());
+  EXPECT_CONTAINS(missing, "does it exist");
+  write_cube_obj(dir / "open.obj", {0.2f, 0, 0.2f}, {0.4f, 0.2f, 0.4f}, true);
+  EXPECT_CONTAINS(with_mesh("open.obj"), "the mesh is not closed: 3 boundary edges");
+  test::write_bytes(dir / "bad.stl", "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 1 2\n");
+  EXPECT_CONTAINS(with_mesh("bad.stl"), "bad.stl");
+  EXPECT_CONTAINS(with_mesh(""), "obstacles[0].file must be the path of a .stl, .obj or .ply");
+  write_cube_obj(dir / "big.obj", {0, 0, 0}, {2, 2, 2});
+  EXPECT_CONTAINS(with_mesh("big.obj"), "obstacles[0] (mesh) spans [0, 0, 0] .. [2, 2, 2]");
+}
+
+TEST(CaseObstacles, SetReplacesTheWholeList) {
+  const Case c =
+      parse_case(obstacle_case("[]"), "test.json",
+                 {R"(obstacles=[{"type": "sphere", "centre": [0.5, 0.3, 0.5], "radius": 0.2}])"});
+  ASSERT_EQ(c.scene.obstacles.size(), 1u);
+  EXPECT_EQ(c.scene.obstacles[0].radius, 0.2f);
+  EXPECT_CONTAINS(error_of(obstacle_case("[]"), {R"(obstacles=[{"type": "sphere"}])"}),
+                  "--set obstacles=");
 }
 
 }  // namespace
