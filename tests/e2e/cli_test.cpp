@@ -165,6 +165,28 @@ TEST_F(Cli, RejectedRunDoesNotCreateTheOutputFolder) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST_F(Cli, BadObstacleMeshIsRejectedWithStatus2AndTouchesNothing) {
+  const fs::path out = dir_ / "out";
+  fs::create_directories(out);
+  std::ofstream(out / "keep.txt") << "precious";
+  auto with_mesh = [&](const fs::path& mesh) {
+    return run(kSph + " run " + seed() + " -o " + out.string() +
+               " --set 'obstacles=[{\"type\": \"mesh\", \"file\": \"" + mesh.string() + "\"}]'");
+  };
+  expect_rejected(with_mesh(dir_ / "missing.stl"),
+                  {"obstacles[0].file", "missing.stl", "does it exist"}, out);
+  std::ofstream(dir_ / "junk.ply") << "not a mesh\n";
+  expect_rejected(with_mesh(dir_ / "junk.ply"), {"junk.ply", "cannot read the file as ply"}, out);
+  {  // a unit cube without its last triangle
+    std::ofstream o(dir_ / "open.obj");
+    for (int k = 0; k < 8; ++k)
+      o << "v " << (k & 1) << " " << (k >> 1 & 1) << " " << (k >> 2) << "\n";
+    o << "f 1 3 4\nf 1 4 2\nf 5 6 8\nf 5 8 7\nf 1 2 6\nf 1 6 5\nf 3 7 8\nf 3 8 4\nf 1 5 7\n"
+         "f 1 7 3\nf 2 4 8\n";
+  }
+  expect_rejected(with_mesh(dir_ / "open.obj"), {"open.obj", "not closed: 3 boundary edges"}, out);
+}
+
 TEST_F(Cli, UnstableRunStopsWithStatus3NamingStepAndCauseAndKeepsFrames) {
   const fs::path out = dir_ / "out";
   // Absurdly stiff with a huge step: the first step throws particles far beyond h.
