@@ -96,12 +96,19 @@ void check_memory(const sph::SceneDef& s) {
   }
 }
 
+// resume: the folder of `--resume OUT` (then case_file, out and sets are empty).
 int cmd_run(const std::string& case_file, const std::string& out,
-            const std::vector<std::string>& sets, int threads, bool quiet, bool force) {
-  const sph::io::Case c = sph::io::load_case(case_file, sets);
-  check_memory(c.scene);
-  check_not_another_case(out, c, force);
-  prepare_output_folder(out);
+            const std::vector<std::string>& sets, int threads, bool quiet, bool force,
+            const std::string& resume) {
+  sph::io::Case c;
+  if (resume.empty()) {
+    if (case_file.empty())
+      throw sph::io::CaseError("sph run needs a case file, or --resume OUT (see sph run --help)");
+    c = sph::io::load_case(case_file, sets);
+    check_memory(c.scene);
+    check_not_another_case(out, c, force);
+    prepare_output_folder(out);
+  }
   sph::io::RunOptions o;
   o.out = out;
   o.threads = threads;
@@ -114,12 +121,16 @@ int cmd_run(const std::string& case_file, const std::string& out,
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  if (!resume.empty()) o.out = resume;
   try {
-    sph::io::run_case(c, o);
+    if (resume.empty())
+      sph::io::run_case(c, o);
+    else
+      sph::io::resume_run(o);
   } catch (const sph::UnstableError& e) {
     std::cerr << "unstable: " << e.what() << "\n"
-              << "the frames written before it are kept: "
-              << (fs::path(out) / "particles.pvd").string() << "\n";
+              << "the frames written before it are kept: " << (o.out / "particles.pvd").string()
+              << "\n";
     return kUnstable;
   }
   return kOk;
@@ -226,21 +237,32 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", SPH_VERSION);
   app.require_subcommand(1);
 
-  std::string case_file, out = "out";
+  std::string case_file, out = "out", resume;
   std::vector<std::string> sets;
   int threads = omp_get_num_procs();
   bool quiet = false, force = false;
 
-  CLI::App* run = app.add_subcommand("run", "simulate a case into an output folder");
-  run->add_option("case", case_file, "case file (JSON)")->required();
-  run->add_option("-o,--out", out, "output folder (created if missing)")->capture_default_str();
-  run->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
+  CLI::App* run = app.add_subcommand(
+      "run", "simulate a case into an output folder, or continue a stopped run (--resume OUT)");
+  CLI::Option* case_opt = run->add_option("case", case_file, "case file (JSON)");
+  CLI::Option* out_opt =
+      run->add_option("-o,--out", out, "output folder (created if missing)")->capture_default_str();
+  CLI::Option* set_opt =
+      run->add_option("--set", sets, "override a case parameter: key.path=value (repeatable)");
   run->add_option("--threads", threads, "OpenMP threads")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
   run->add_flag("--quiet", quiet, "print nothing but errors (the log still gets everything)");
-  run->add_flag("--force", force, "write into a folder that holds another case's output");
-
+  CLI::Option* force_opt =
+      run->add_flag("--force", force, "write into a folder that holds another case's output");
+  run->add_option("--resume", resume,
+                  "continue the run in this folder from its newest good checkpoint, with the "
+                  "case in OUT/case.json unchanged (so no case file, -o, --set or --force; "
+                  "--threads and --quiet may differ)")
+      ->excludes(case_opt)
+      ->excludes(out_opt)
+      ->excludes(set_opt)
+      ->excludes(force_opt);
   CLI::App* info =
       app.add_subcommand("info", "resolved parameters, particle count, memory, dt limits");
   info->add_option("case", case_file, "case file (JSON)")->required();
@@ -267,11 +289,14 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*run) return cmd_run(case_file, out, sets, threads, quiet, force);
+    if (*run) return cmd_run(case_file, out, sets, threads, quiet, force, resume);
     if (*info) return cmd_info(case_file, sets, threads);
     if (*surface) return cmd_surface(folder, sets, threads);
     if (*check) return cmd_check(folder);
   } catch (const sph::io::CaseError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const sph::io::CheckpointError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kBadInput;
   } catch (const sph::UnstableError& e) {

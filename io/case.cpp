@@ -102,6 +102,8 @@ void describe(V& v, Case& c) {
            "simulated time between written frames");
   v.text("output.format", c.output.format, {"vtp", "vtu"}, "particle file format");
   v.boolean("output.compress", c.output.compress, "zlib-compress the binary arrays");
+  v.number("output.checkpoint_every", c.output.checkpoint_every, "frames", Range{0, 1e6},
+           "a checkpoint every this many frames, for sph run --resume (0 = none)");
   // Lengths of the surface are in particle spacings s (surface/reconstruct.h says what each
   // trades); validate() adds the checks between them.
   if (v.section("surface", c.surface_enabled)) {

@@ -25,6 +25,9 @@ class CaseError : public std::runtime_error {
 struct OutputDef {
   std::string format = "vtp";  // "vtp" (vtkPolyData with vertex cells) or "vtu" (unstructured grid)
   bool compress = true;        // zlib-compress the binary arrays
+  // Frames between checkpoints (0: none). Each costs about one uncompressed frame of disk time;
+  // at 10 a kill loses at most 10 frames of work for ~10% more output, and two are kept.
+  int checkpoint_every = 10;
 };
 
 struct SurfaceOutputDef {

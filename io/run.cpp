@@ -8,8 +8,10 @@
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
+#include "io/checkpoint.h"
 #include "io/clock.h"
 #include "io/surface_run.h"
 #include "io/vtk_io.h"
@@ -24,8 +26,8 @@ namespace {
 // Everything the run prints goes to the console (if any) and to OUT/log.txt.
 class Log {
  public:
-  Log(const fs::path& file, std::ostream* console)
-      : file_(file, std::ios::trunc), console_(console) {
+  Log(const fs::path& file, std::ostream* console, bool append = false)
+      : file_(file, append ? std::ios::app : std::ios::trunc), console_(console) {
     if (!file_) throw IoError(file.string() + ": cannot write the log (folder not writable?)");
   }
   void line(const std::string& s) {
@@ -79,6 +81,125 @@ std::string provenance(const std::string& version, const Case& c) {
   nlohmann::json p = {
       {"program", "sph"}, {"version", version}, {"written", date}, {"source", c.source.string()}};
   return p.dump();
+}
+
+// ---- run-folder hygiene: sph removes only what it recorded writing --------------------------
+
+bool all_digits(const std::string& s) {
+  return !s.empty() &&
+         std::all_of(s.begin(), s.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
+}
+
+// "particles/000042.vtp" -> "000042.vtp" when rel names a plain file directly in sub/ (a .pvd
+// that points anywhere else, "../x" say, is not followed); "" otherwise.
+std::string file_in(const std::string& rel, const std::string& sub) {
+  if (rel.size() <= sub.size() + 1 || rel.compare(0, sub.size() + 1, sub + "/") != 0) return "";
+  const std::string name = rel.substr(sub.size() + 1);
+  if (name.find('/') != std::string::npos || name == "." || name == "..") return "";
+  return name;
+}
+
+// The DataSets of a collection, or none when it is missing or unreadable.
+std::vector<PvdEntry> listed_in(const fs::path& pvd) {
+  std::error_code ec;
+  if (!fs::is_regular_file(pvd, ec)) return {};
+  try {
+    return read_pvd(pvd);
+  } catch (const IoError&) {
+    return {};
+  }
+}
+
+// The temporaries an sph process killed while writing left behind (temporary_for's
+// ".NAME.tmpPID", NAME a file sph writes): removed from OUT and its sub-folders.
+std::size_t remove_temporaries(const fs::path& out) {
+  static const std::set<std::string> fixed = {"case.json", "view.py", "particles.pvd",
+                                              "surface.pvd", "check.csv"};
+  std::size_t removed = 0;
+  std::error_code ec;
+  for (const fs::path& dir : {out, out / "particles", out / "surface", out / "checkpoints"}) {
+    std::vector<fs::path> doomed;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const std::string n = e.path().filename().string();
+      const std::size_t tmp = n.rfind(".tmp");
+      if (n.size() < 2 || n[0] != '.' || tmp == std::string::npos || tmp < 2 ||
+          !all_digits(n.substr(tmp + 4)))
+        continue;
+      const std::string name = n.substr(1, tmp - 1);
+      const std::string stem = fs::path(name).stem().string(), ext = fs::path(name).extension();
+      const bool frame =
+          stem.size() >= 6 && all_digits(stem) &&
+          (ext == ".vtp" || ext == ".vtu" || ext == ".ply" || ext == ".obj" || ext == ".ckpt");
+      if (frame || (dir == out && fixed.count(name))) doomed.push_back(e.path());
+    }
+    for (const fs::path& f : doomed)
+      if (fs::remove(f, ec)) ++removed;
+  }
+  return removed;
+}
+
+// Removes what an earlier run (or `sph surface`, `sph check`) recorded writing in OUT: the files
+// its .pvd collections list (with the surface frames' .ply/.obj twins when its case.json asked
+// for them), the collections themselves, its checkpoints, an sph check.csv, and temporaries.
+// A file sph did not list (a user's notes, or a frame a killed run had not yet listed) stays.
+// Returns the number of files removed.
+std::size_t remove_earlier_run(const fs::path& out) {
+  std::size_t removed = 0;
+  std::error_code ec;
+  auto remove = [&](const fs::path& f) {
+    if (fs::is_regular_file(f, ec) && fs::remove(f, ec)) ++removed;
+  };
+  std::string extra = "none";
+  if (fs::is_regular_file(out / "case.json", ec)) try {
+      const Case earlier = load_case(out / "case.json");
+      if (earlier.surface_enabled) extra = earlier.surface_output.extra_format;
+    } catch (const CaseError&) {
+    }
+  for (const char* sub : {"particles", "surface"}) {
+    const fs::path pvd = out / (std::string(sub) + ".pvd");
+    const std::vector<PvdEntry> entries = listed_in(pvd);
+    for (const PvdEntry& e : entries) {
+      const std::string name = file_in(e.file, sub);
+      if (name.empty()) continue;
+      remove(out / sub / name);
+      if (std::string(sub) == "surface" && extra != "none")
+        remove(out / sub / (fs::path(name).stem().string() + "." + extra));
+    }
+    // The collection itself when read_pvd accepts it (an empty one too).
+    if (fs::is_regular_file(pvd, ec)) try {
+        read_pvd(pvd);
+        remove(pvd);
+      } catch (const IoError&) {
+      }
+  }
+  for (const fs::path& f : list_checkpoints(out))
+    if (looks_like_checkpoint(f)) remove(f);
+  fs::remove(out / "checkpoints", ec);  // only when empty
+  {
+    std::ifstream in(out / "check.csv");
+    std::string head;
+    std::getline(in, head);
+    in.close();
+    if (head.rfind("frame,time,file,vertices,triangles,", 0) == 0) remove(out / "check.csv");
+  }
+  return removed + remove_temporaries(out);
+}
+
+// The keys in which two resolved cases differ ("time.end", ...), for the message that refuses a
+// resume with a changed case.
+std::string changed_keys(const std::string& a, const std::string& b) {
+  const nlohmann::json patch =
+      nlohmann::json::diff(nlohmann::json::parse(a), nlohmann::json::parse(b));
+  std::set<std::string> keys;
+  for (const auto& op : patch) {
+    std::string path = op.value("path", "");
+    if (!path.empty() && path[0] == '/') path.erase(0, 1);
+    std::replace(path.begin(), path.end(), '/', '.');
+    keys.insert(path.empty() ? "(the whole case)" : path);
+  }
+  std::string out;
+  for (const std::string& k : keys) out += (out.empty() ? "" : ", ") + k;
+  return out;
 }
 
 }  // namespace
@@ -136,33 +257,125 @@ std::vector<double> frame_times(const TimeDef& time) {
   return t;
 }
 
-RunReport run_case(const Case& c, const RunOptions& o) {
+namespace {
+
+// Where a resumed run starts: the checkpoint, and the checkpoint files it may prune later.
+struct ResumePoint {
+  Checkpoint checkpoint;
+  fs::path file;
+  std::vector<std::size_t> kept;      // frames of OUT/checkpoints/*.ckpt sph wrote, ascending
+  std::vector<std::string> warnings;  // newer checkpoints that could not be used, and why
+};
+
+// Cuts the series in OUT back to frames 0..k for a resumed run: the collections are rewritten
+// to list exactly those (named and timed as a run writes them, so the finished collection is the
+// uninterrupted run's), and the frames the earlier run listed after k are removed (they are
+// written again). Throws CheckpointError when a frame up to k is missing.
+std::size_t trim_series(const Case& c, const fs::path& out, std::size_t k,
+                        const std::vector<double>& times, PvdCollection& pvd,
+                        PvdCollection& surface_pvd) {
+  const std::string ext = c.output.format;
+  std::set<std::string> keep_particles, keep_surface;
+  for (std::size_t i = 0; i <= k; ++i) {
+    const std::string p = frame_file_name(i, ext);
+    std::error_code ec;
+    if (!fs::is_regular_file(out / "particles" / p, ec))
+      throw CheckpointError((out / "particles" / p).string() + ": frame " + std::to_string(i) +
+                            " is missing, and the checkpoint is at frame " + std::to_string(k) +
+                            ": resuming cannot complete the series; run the case again (sph " +
+                            "run " + (out / "case.json").string() + " -o " + out.string() + ")");
+    keep_particles.insert(p);
+    pvd.add(times[i], "particles/" + p);
+    if (!c.surface_enabled) continue;
+    const std::string sf = frame_file_name(i, c.surface_output.format);
+    if (!fs::is_regular_file(out / "surface" / sf, ec))
+      throw CheckpointError((out / "surface" / sf).string() + ": surface frame " +
+                            std::to_string(i) + " is missing, and the checkpoint is at frame " +
+                            std::to_string(k) + "; rebuild the surfaces with sph surface " +
+                            out.string() + " after the run, or run the case again");
+    keep_surface.insert(sf);
+    if (c.surface_output.extra_format != "none")
+      keep_surface.insert(frame_file_name(i, c.surface_output.extra_format));
+    surface_pvd.add(times[i], "surface/" + sf);
+  }
+  const std::vector<PvdEntry> old_particles = listed_in(out / "particles.pvd");
+  const std::vector<PvdEntry> old_surface = listed_in(out / "surface.pvd");
+  // The trimmed collections first: a kill from here on leaves a series whose files all exist.
+  pvd.write();
+  if (c.surface_enabled) surface_pvd.write();
+  std::size_t removed = 0;
+  std::error_code ec;
+  auto remove = [&](const fs::path& f) {
+    if (fs::is_regular_file(f, ec) && fs::remove(f, ec)) ++removed;
+  };
+  for (const PvdEntry& e : old_particles) {
+    const std::string name = file_in(e.file, "particles");
+    if (!name.empty() && !keep_particles.count(name)) remove(out / "particles" / name);
+  }
+  for (const PvdEntry& e : old_surface) {
+    const std::string name = file_in(e.file, "surface");
+    if (name.empty() || keep_surface.count(name)) continue;
+    remove(out / "surface" / name);
+    if (c.surface_output.extra_format != "none")
+      remove(out / "surface" /
+             (fs::path(name).stem().string() + "." + c.surface_output.extra_format));
+  }
+  return removed + remove_temporaries(out);
+}
+
+RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
   const auto t_start = Clock::now();
   std::error_code ec;
+  std::size_t stale = 0;
+  if (!resume) stale = remove_earlier_run(o.out);
   fs::create_directories(o.out / "particles", ec);
   if (ec) throw IoError(o.out.string() + ": cannot create the output folder: " + ec.message());
 
-  write_file_atomic(o.out / "case.json", resolved_json(c, provenance(o.version, c)));
-  write_file_atomic(o.out / "view.py", view_script(c.surface_enabled));
-  Log log(o.out / "log.txt", o.console);
+  if (!resume) {
+    write_file_atomic(o.out / "case.json", resolved_json(c, provenance(o.version, c)));
+    write_file_atomic(o.out / "view.py", view_script(c.surface_enabled));
+  }
+  Log log(o.out / "log.txt", o.console, resume != nullptr);
   const bool vtu = c.output.format == "vtu";
   const std::string ext = vtu ? "vtu" : "vtp";
   const ParticleFormat fmt = vtu ? ParticleFormat::Vtu : ParticleFormat::Vtp;
 
   Simulation sim(c.scene, o.threads);
   RunReport rep;
-  rep.particles = sim.particles().size();
   const std::vector<double> times = frame_times(c.scene.time);
   const double dt = c.scene.time.dt;
-  log.line("sph " + o.version + ": case " + c.scene.name + " (" + c.source.string() + ") -> " +
-           o.out.string());
+  const std::string identity = resolved_json(c);  // the case without provenance
+  std::vector<std::size_t> checkpoints;           // frames of the ones sph wrote, ascending
+  std::size_t first = 1;                          // the first frame this call computes
+  PvdCollection pvd(o.out / "particles.pvd");
+  PvdCollection surface_pvd(o.out / "surface.pvd");
+  if (resume) {
+    const Checkpoint& k = resume->checkpoint;
+    try {
+      sim.restore_state(k.state);
+    } catch (const std::invalid_argument& e) {
+      throw CheckpointError(resume->file.string() + ": does not fit the case in " +
+                            (o.out / "case.json").string() + ": " + e.what());
+    }
+    first = k.frame + 1;
+    checkpoints = resume->kept;
+    stale = trim_series(c, o.out, k.frame, times, pvd, surface_pvd);
+    rep.frames = k.frame + 1;
+    log.line("");
+    log.line("sph " + o.version + ": resuming case " + c.scene.name + " in " + o.out.string() +
+             " from " + resume->file.string() + " (frame " + std::to_string(k.frame) +
+             ", t = " + fixed(k.frame_time, 4) + " s, step " + std::to_string(k.state.steps) + ")");
+    for (const std::string& w : resume->warnings) log.file_only("warning: " + w);
+  } else {
+    log.line("sph " + o.version + ": case " + c.scene.name + " (" + c.source.string() + ") -> " +
+             o.out.string());
+  }
+  rep.particles = sim.particles().size();
   log.line(std::to_string(rep.particles) + " particles, h = " +
            fixed(c.scene.particles.support_radius, 4) + " m, dt = " + fixed(dt, 6) + " s, " +
            std::to_string(times.size()) + " frames to t = " + fixed(times.back(), 3) + " s, " +
            std::to_string(o.threads) + " thread(s)");
 
-  PvdCollection pvd(o.out / "particles.pvd");
-  PvdCollection surface_pvd(o.out / "surface.pvd");
   auto write_frame = [&](std::size_t k, double t) {
     auto t0 = Clock::now();
     const std::string rel = "particles/" + frame_file_name(k, ext);
@@ -192,24 +405,30 @@ RunReport run_case(const Case& c, const RunOptions& o) {
     rep.surface_seconds += since(t0);
     rep.surface_triangles += mesh.triangles.size();
   };
-
-  // Frames of an earlier run in this folder would be mistaken for this one's (a file series
-  // opened by pattern): remove the files sph names NNNNNN.vtp/.vtu/.ply/.obj, nothing else.
-  std::size_t stale = 0;
-  for (const char* sub : {"particles", "surface"}) {
-    if (!fs::is_directory(o.out / sub, ec)) continue;
-    for (const auto& e : fs::directory_iterator(o.out / sub, ec)) {
-      const std::string name = e.path().filename().string();
-      const std::string stem = e.path().stem().string(), ext = e.path().extension().string();
-      const bool ours = stem.size() >= 6 && std::all_of(stem.begin(), stem.end(), ::isdigit) &&
-                        (ext == ".vtp" || ext == ".vtu" || ext == ".ply" || ext == ".obj");
-      if (ours && fs::remove(e.path(), ec)) ++stale;
+  // After frame k: every checkpoint_every-th frame and the last, keeping the newest two, so a
+  // kill while one is written leaves the one before.
+  const std::size_t every = static_cast<std::size_t>(c.output.checkpoint_every);
+  auto write_checkpoint_after = [&](std::size_t k) {
+    if (every == 0 || (k % every != 0 && k + 1 != times.size())) return;
+    const auto t0 = Clock::now();
+    Checkpoint ck;
+    ck.case_json = identity;
+    ck.frame = k;
+    ck.frame_time = times[k];
+    ck.state = sim.save_state();
+    fs::create_directories(o.out / "checkpoints", ec);
+    write_checkpoint(ck, checkpoint_file(o.out, k));
+    if (checkpoints.empty() || checkpoints.back() != k) checkpoints.push_back(k);
+    while (checkpoints.size() > 2) {
+      fs::remove(checkpoint_file(o.out, checkpoints.front()), ec);
+      checkpoints.erase(checkpoints.begin());
     }
-  }
-  for (const char* f : {"particles.pvd", "surface.pvd", "check.csv"})
-    if (fs::remove(o.out / f, ec)) ++stale;
+    rep.checkpoint_seconds += since(t0);
+  };
+
   if (stale)
-    log.line("removed " + std::to_string(stale) + " file(s) of an earlier run in " +
+    log.line("removed " + std::to_string(stale) + " file(s) " +
+             (resume ? "written after the checkpoint" : "of an earlier run") + " in " +
              o.out.string());
   if (c.surface_enabled) {
     fs::create_directories(o.out / "surface", ec);
@@ -217,26 +436,37 @@ RunReport run_case(const Case& c, const RunOptions& o) {
     surface_pvd.write();  // view.py opens it even if the first surface fails
   }
 
-  // Step 0's densities and pressures belong in frame 0.
-  sim.evaluate();
-  {
+  if (!resume) {
+    // Step 0's densities and pressures belong in frame 0.
+    sim.evaluate();
     const StepLimits lim = sim.limits();
     if (dt > lim.min())
       log.line("warning: time.dt = " + std::to_string(dt) + " s exceeds the " + lim.limiting() +
                " limit " + std::to_string(lim.min()) +
                " s at t = 0 (sph info shows all limits); "
                "the run may go unstable");
+    write_frame(0, 0.0);
+    write_checkpoint_after(0);
+    if (o.after_frame) o.after_frame(0);
+  } else if (first == times.size()) {
+    log.line("the run was complete: its last checkpoint is at the last frame, t = " +
+             fixed(times.back(), 4) + " s; nothing to compute");
   }
-  write_frame(0, 0.0);
   const auto t_loop = Clock::now();
+  const int64_t steps_before = sim.steps();
   try {
-    for (std::size_t k = 1; k < times.size(); ++k) {
+    for (std::size_t k = first; k < times.size(); ++k) {
       const double target = times[k];
       while (sim.time() < target - 1e-9 * dt) {
         if (o.stop && o.stop->load()) {
+          const std::string resumable = checkpoints.empty()
+                                            ? ""
+                                            : "; sph run --resume " + o.out.string() +
+                                                  " continues from frame " +
+                                                  std::to_string(checkpoints.back());
           const std::string where = "stopped by a signal at t = " + fixed(sim.time(), 4) +
                                     " s; kept " + std::to_string(rep.frames) + " frame(s) in " +
-                                    (o.out / "particles.pvd").string();
+                                    (o.out / "particles.pvd").string() + resumable;
           log.file_only(where);
           throw Interrupted(where);
         }
@@ -244,10 +474,13 @@ RunReport run_case(const Case& c, const RunOptions& o) {
         sim.step(remaining <= dt * (1 + 1e-9) ? remaining : dt);
       }
       write_frame(k, target);
+      write_checkpoint_after(k);
+      if (o.after_frame) o.after_frame(k);
       if (o.progress) {
         const double wall = since(t_loop);
-        const double rate = double(sim.steps()) / std::max(wall, 1e-9);
-        const double left = wall / sim.time() * (times.back() - sim.time());
+        const double rate = double(sim.steps() - steps_before) / std::max(wall, 1e-9);
+        const double done = sim.time() - times[first - 1];
+        const double left = wall / std::max(done, 1e-300) * (times.back() - sim.time());
         log.progress("frame " + std::to_string(k) + "/" + std::to_string(times.size() - 1) +
                      "  t = " + fixed(sim.time(), 4) + " s  " + fixed(rate, 1) + " steps/s  left " +
                      clock_text(left));
@@ -266,27 +499,101 @@ RunReport run_case(const Case& c, const RunOptions& o) {
   rep.phases = sim.phase_times();
 
   const PhaseTimes& p = rep.phases;
-  const double total = p.total() + rep.output_seconds + rep.surface_seconds;
+  const double total =
+      p.total() + rep.output_seconds + rep.surface_seconds + rep.checkpoint_seconds;
   auto part = [&](const char* name, double s) {
     return std::string(name) + " " + fixed(s, 2) + " s (" +
            fixed(100 * s / std::max(total, 1e-12), 0) + "%)";
   };
-  log.line("done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
-           " frames in " + fixed(rep.wall_seconds, 2) + " s; " +
-           fixed(double(rep.steps) * double(rep.particles) / std::max(p.total(), 1e-12) /
-                     o.threads / 1e6,
-                 2) +
-           " M particle-steps/s per thread");
+  const double steps_here = double(rep.steps - steps_before);
+  log.line(
+      "done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
+      " frames in " + fixed(rep.wall_seconds, 2) + " s" +
+      (resume ? " (this resumed part: " + std::to_string(rep.steps - steps_before) + " steps)"
+              : std::string()) +
+      "; " +
+      fixed(steps_here * double(rep.particles) / std::max(p.total(), 1e-12) / o.threads / 1e6, 2) +
+      " M particle-steps/s per thread");
   log.line("time per phase: " + part("neighbours", p.neighbours) + ", " +
            part("density", p.density) + ", " + part("forces", p.forces) + ", " +
            part("integration", p.integration) + ", " + part("output", rep.output_seconds) +
-           (c.surface_enabled ? ", " + part("surface", rep.surface_seconds) : std::string()));
+           (c.surface_enabled ? ", " + part("surface", rep.surface_seconds) : std::string()) +
+           (every ? ", " + part("checkpoints", rep.checkpoint_seconds) : std::string()));
   if (c.surface_enabled)
     log.line("surface: " + std::to_string(rep.frames) + " frames, " +
              std::to_string(rep.surface_triangles) + " triangles -> " +
              (o.out / "surface.pvd").string() + " (sph check " + o.out.string() +
              " certifies them)");
   return rep;
+}
+
+}  // namespace
+
+RunReport run_case(const Case& c, const RunOptions& o) {
+  return execute(c, o, nullptr);
+}
+
+RunReport resume_run(const RunOptions& o) {
+  const fs::path case_file = o.out / "case.json";
+  std::error_code ec;
+  if (!fs::is_directory(o.out, ec))
+    throw CheckpointError(o.out.string() + ": no such folder to resume");
+  if (!fs::is_regular_file(case_file, ec))
+    throw CheckpointError(case_file.string() + ": missing; " + o.out.string() +
+                          " is not the output folder of an sph run");
+  const Case c = load_case(case_file);
+  const std::string identity = resolved_json(c);
+
+  const std::vector<fs::path> files = list_checkpoints(o.out);
+  if (files.empty())
+    throw CheckpointError(
+        o.out.string() + ": no checkpoint in " + (o.out / "checkpoints").string() +
+        (c.output.checkpoint_every == 0 ? " (the case sets output.checkpoint_every = 0)"
+                                        : " (the run stopped before it wrote one, after frame 0)") +
+        "; run the case again: sph run " + case_file.string() + " -o " + o.out.string());
+  ResumePoint r;
+  std::string failures;
+  bool found = false;
+  for (const fs::path& f : files) {
+    try {
+      r.checkpoint = read_checkpoint(f);
+      const std::size_t frame = r.checkpoint.frame;
+      if (f.filename() != checkpoint_file(o.out, frame).filename())
+        throw CheckpointError(f.string() + ": holds frame " + std::to_string(frame) +
+                              ", not the one its name says");
+      if (frame >= frame_times(c.scene.time).size())
+        throw CheckpointError(f.string() + ": frame " + std::to_string(frame) +
+                              " is past the case's last frame");
+      r.file = f;
+      found = true;
+      break;
+    } catch (const CheckpointError& e) {
+      failures += std::string(failures.empty() ? "" : "; ") + e.what();
+      r.warnings.push_back(std::string(e.what()) + "; trying an older checkpoint");
+      if (o.console) *o.console << "warning: " << r.warnings.back() << "\n";
+    }
+  }
+  if (!found)
+    throw CheckpointError("no usable checkpoint in " + (o.out / "checkpoints").string() + ": " +
+                          failures);
+  // A changed case is no damaged file: an older checkpoint would not help.
+  if (r.checkpoint.case_json != identity)
+    throw CheckpointError(
+        case_file.string() + " is not the case " + r.file.string() +
+        " was written for (changed: " + changed_keys(r.checkpoint.case_json, identity) +
+        "); a resumed run continues the same run: undo the change, or run the " +
+        "case anew into another folder");
+  // The other checkpoints up to this one are sph's, and pruned as the run goes on; the ones
+  // after it failed to read and are removed (the run writes them again).
+  for (auto it = files.rbegin(); it != files.rend(); ++it) {
+    const std::size_t frame = std::stoull(it->stem().string());
+    if (!looks_like_checkpoint(*it)) continue;
+    if (frame <= r.checkpoint.frame)
+      r.kept.push_back(frame);
+    else
+      fs::remove(*it, ec);
+  }
+  return execute(c, o, &r);
 }
 
 }  // namespace sph::io

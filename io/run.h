@@ -6,6 +6,8 @@
 // OUT/particles/NNNNNN.vtp (or .vtu)
 // OUT/surface.pvd, OUT/surface/NNNNNN.vtp   when the case has a "surface" block
 // OUT/log.txt          what the run printed, with timings
+// OUT/checkpoints/NNNNNN.ckpt  the state after frame NNNNNN, every output.checkpoint_every
+//                      frames and at the last; the newest two are kept
 // Frames land exactly on multiples of time.frame_interval: the step before a frame is shortened
 // to reach it. Every file is written whole (temporary name, then rename), and the .pvd is
 // rewritten after each frame, so a run that stops, for whatever reason, leaves a readable series.
@@ -19,6 +21,7 @@
 #include <string>
 
 #include "io/case.h"
+#include "io/checkpoint.h"
 #include "solver/simulation.h"
 
 namespace sph::io {
@@ -32,6 +35,8 @@ struct RunOptions {
   // Polled between steps: when it becomes true the run stops after the frame it is on (or
   // before the next step) with every written frame listed, and run_case throws Interrupted.
   const std::atomic<bool>* stop = nullptr;
+  // Called after frame k (and the checkpoint after it, if any) is written; for tests.
+  std::function<void(std::size_t k)> after_frame;
 };
 
 // The run was asked to stop (RunOptions::stop); the frames written so far are complete.
@@ -48,12 +53,23 @@ struct RunReport {
   double wall_seconds = 0;
   double output_seconds = 0;   // writing particle frames
   double surface_seconds = 0;  // reconstructing and writing surface frames
+  double checkpoint_seconds = 0;
   std::size_t surface_triangles = 0;
   PhaseTimes phases;
 };
 
 // Throws UnstableError (after the frames before it are safely written and listed), IoError.
+// Before it writes, it removes what an earlier run recorded writing in the folder (the files its
+// .pvd collections list, its checkpoints, temporaries), never any other file.
 RunReport run_case(const Case& c, const RunOptions& options);
+
+// `sph run --resume OUT`: continues the run in options.out (the case is OUT/case.json) from its
+// newest checkpoint that reads back whole (an older one when the newest is damaged). The series
+// is cut back to the checkpoint's frame, the frames after it are written again, the same bytes
+// as a run that never stopped, and log.txt is appended to. Throws CheckpointError (io/checkpoint.h)
+// when OUT/case.json is missing or differs from the checkpoint's case, or no checkpoint is
+// usable; CaseError for a bad case.json; then as run_case.
+RunReport resume_run(const RunOptions& options);
 
 // Frame times of a case: 0, dt_f, 2 dt_f, ... up to time.end (and time.end itself if it is not a
 // multiple). Exposed so tests can check a .pvd against it.

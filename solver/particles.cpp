@@ -21,6 +21,12 @@ std::vector<float>& Particles::add_field(const std::string& name, int components
   return extras_.back().data;
 }
 
+const std::vector<float>* Particles::find_field(const std::string& name) const {
+  for (const Extra& e : extras_)
+    if (e.name == name) return &e.data;
+  return nullptr;
+}
+
 std::vector<FieldView> Particles::fields() const {
   std::vector<FieldView> out = {
       {"velocity", 3, FieldView::Type::Float32, velocity.data()},

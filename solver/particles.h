@@ -38,6 +38,8 @@ class Particles {
   // Registers a float field of `components` values per particle (zero-filled), or returns the
   // existing one of that name. Extra fields follow every reordering.
   std::vector<float>& add_field(const std::string& name, int components);
+  // A registered field's values, or nullptr when no field has that name.
+  const std::vector<float>* find_field(const std::string& name) const;
 
   // velocity, density, pressure, id, then registered fields, in that order. Position is not a
   // field: it is the points themselves.

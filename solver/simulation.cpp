@@ -9,6 +9,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "solver/errors.h"
 
@@ -317,6 +318,72 @@ std::size_t Simulation::memory_bytes() const {
   b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_);
   for (const auto& l : nb_) b += bytes(l);
   return b + grid_.memory_bytes();
+}
+
+// A model with state beyond the particles and time adds its line here, e.g.
+// {"adaptive_dt.current", &self.dt_current_}: checkpoints then carry it with no format change.
+template <class Self>
+auto Simulation::scalar_slots(Self& self) {
+  using Pointer = decltype(&self.time_);  // double* or const double*
+  return std::vector<std::pair<const char*, Pointer>>{};
+}
+
+SimulationState Simulation::save_state() const {
+  SimulationState s;
+  s.particles = particles_;
+  s.time = time_;
+  s.steps = steps_;
+  for (const auto& [name, value] : scalar_slots(*this)) s.scalars.emplace_back(name, *value);
+  return s;
+}
+
+void Simulation::restore_state(const SimulationState& s) {
+  const Particles& p = s.particles;
+  const std::size_t n = p.size();
+  auto bad = [](const std::string& what) { throw std::invalid_argument(what); };
+  if (p.velocity.size() != n || p.acceleration.size() != n || p.density.size() != n ||
+      p.pressure.size() != n || p.id.size() != n)
+    bad("the state's particle arrays have different lengths");
+  const std::vector<FieldView> theirs = p.fields();
+  for (const FieldView& f : theirs) {
+    const std::vector<float>* data = p.find_field(f.name);
+    if (data && data->size() != n * std::size_t(f.components))
+      bad("the state's field \"" + f.name + "\" has " + std::to_string(data->size()) +
+          " values for " + std::to_string(n) + " particles of " + std::to_string(f.components) +
+          " component(s)");
+  }
+  for (const FieldView& mine : particles_.fields()) {
+    const auto it = std::find_if(theirs.begin(), theirs.end(),
+                                 [&](const FieldView& f) { return f.name == mine.name; });
+    if (it == theirs.end()) bad("the state lacks the field \"" + mine.name + "\"");
+    if (it->components != mine.components || it->type != mine.type)
+      bad("the state's field \"" + mine.name + "\" has " + std::to_string(it->components) +
+          " component(s), this simulation's " + std::to_string(mine.components));
+  }
+  const auto slots = scalar_slots(*this);
+  for (const auto& [name, value] : s.scalars)
+    if (std::none_of(slots.begin(), slots.end(), [&](const auto& q) { return name == q.first; }))
+      bad("the state holds a scalar \"" + name + "\" that this simulation does not keep");
+  for (const auto& [name, value] : slots)
+    if (std::none_of(s.scalars.begin(), s.scalars.end(),
+                     [&](const auto& q) { return q.first == name; }))
+      bad(std::string("the state lacks the scalar \"") + name + "\"");
+
+  // Into the existing arrays, so references a model holds to its registered fields stay valid.
+  particles_.position = p.position;
+  particles_.velocity = p.velocity;
+  particles_.acceleration = p.acceleration;
+  particles_.density = p.density;
+  particles_.pressure = p.pressure;
+  particles_.id = p.id;
+  for (const FieldView& f : theirs)
+    if (const std::vector<float>* data = p.find_field(f.name))
+      particles_.add_field(f.name, f.components) = *data;
+  time_ = s.time;
+  steps_ = s.steps;
+  for (const auto& [name, value] : s.scalars)
+    for (const auto& [slot, target] : slots)
+      if (name == slot) *target = value;
 }
 
 double Simulation::kinetic_energy() const {

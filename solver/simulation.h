@@ -16,6 +16,9 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "solver/grid.h"
 #include "solver/kernels.h"
@@ -40,6 +43,18 @@ struct StepLimits {
   double sound_speed = 0, max_speed = 0, max_acceleration = 0;
   double min() const;
   const char* limiting() const;  // "CFL", "viscous" or "force"
+};
+
+// Everything a simulation needs to continue bit for bit (what a checkpoint holds). The particles
+// are in their stored order, not id order: each step's counting sort is stable, so the order of
+// the next step, and with it every float sum, depends on this one's. Every array and every
+// registered field is included. scalars: the models' state beyond the particles, by name (an
+// adaptive step's current dt, say), so a model adds state without a new checkpoint format.
+struct SimulationState {
+  Particles particles;
+  double time = 0;  // s
+  int64_t steps = 0;
+  std::vector<std::pair<std::string, double>> scalars;
 };
 
 class Simulation {
@@ -67,6 +82,13 @@ class Simulation {
   int threads() const { return threads_; }
   std::size_t memory_bytes() const;
 
+  // The state now, and a state to continue from (one that save_state() of a simulation of the
+  // same scene returned). restore_state throws std::invalid_argument naming what does not fit:
+  // arrays of different lengths, a field this simulation registered that the state lacks (or
+  // has with other components), a scalar it keeps that the state lacks, or one it does not know.
+  SimulationState save_state() const;
+  void restore_state(const SimulationState& state);
+
   double kinetic_energy() const;  // J
   Vec3 momentum() const;          // kg m/s
 
@@ -76,6 +98,9 @@ class Simulation {
   void compute_accelerations();
   float wall_density_(float x, float y, float z) const;
   void integrate(double dt);
+  // The named scalars of SimulationState: {name, pointer to the member} for this or a const this.
+  template <class Self>
+  static auto scalar_slots(Self& self);
   [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside,
                                  int32_t too_fast) const;
 

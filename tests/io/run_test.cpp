@@ -105,8 +105,10 @@ TEST(Run, WritesTheOutputFolder) {
   const std::vector<double> times = frame_times(c.scene.time);
   ASSERT_EQ(times.size(), 7u);  // 0, 0.05, ..., 0.3
 
-  EXPECT_EQ(entries(out), (std::set<std::string>{"case.json", "log.txt", "particles",
-                                                 "particles.pvd", "view.py"}));
+  EXPECT_EQ(entries(out), (std::set<std::string>{"case.json", "checkpoints", "log.txt",
+                                                 "particles", "particles.pvd", "view.py"}));
+  // output.checkpoint_every = 10 by default: after frame 0, and after the last.
+  EXPECT_EQ(entries(out / "checkpoints"), (std::set<std::string>{"000000.ckpt", "000006.ckpt"}));
   std::set<std::string> frames;
   for (std::size_t k = 0; k < times.size(); ++k) frames.insert(frame_file(k, "vtp").substr(10));
   EXPECT_EQ(entries(out / "particles"), frames) << "one file per frame, nothing else";

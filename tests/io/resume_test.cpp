@@ -1,0 +1,238 @@
+// resume_run (io/run.h): a run stopped after some frames and resumed writes every file, frames,
+// collections and checkpoints, byte for byte as a run that never stopped; damaged checkpoints,
+// a changed case and a missing one are refused; and a run removes only what sph wrote.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "io/case.h"
+#include "io/checkpoint.h"
+#include "io/run.h"
+#include "pvd_oracle.h"
+#include "temp_dir.h"
+
+namespace sph::io {
+namespace {
+
+namespace fs = std::filesystem;
+using test::entries;
+using test::read_bytes;
+using test::TempDir;
+using test::write_bytes;
+
+// 250 particles of the seed's fluid; 13 frames, a checkpoint every 2.
+const char* kCase = R"({
+  "name": "resumable",
+  "domain": { "min": [0, 0, 0], "max": [4, 4, 2] },
+  "fluid": { "rest_density": 20.0, "stiffness": 8.0, "viscosity": 0.5,
+             "clamp_negative_pressure": false },
+  "particles": { "spacing": 0.2, "radius": 0.1, "support_radius": 0.6,
+                 "blocks": [ { "min": [0, 0, 0], "max": [1, 2, 1] } ] },
+  "gravity": [0, -9.81, 0],
+  "time": { "dt": 0.015, "end": 0.6, "frame_interval": 0.05 },
+  "output": { "checkpoint_every": 2 }
+})";
+
+RunOptions options(const fs::path& out, int threads = 1) {
+  RunOptions o;
+  o.out = out;
+  o.threads = threads;
+  o.version = "test";
+  return o;
+}
+
+// Runs the case and stops it (as SIGINT would) once frame `stop_after` is written.
+void run_stopped(const Case& c, const fs::path& out, std::size_t stop_after) {
+  std::atomic<bool> stop{false};
+  RunOptions o = options(out);
+  o.stop = &stop;
+  o.after_frame = [&](std::size_t k) {
+    if (k == stop_after) stop = true;
+  };
+  EXPECT_THROW(run_case(c, o), Interrupted);
+}
+
+// Every file under a folder (relative path -> bytes), log.txt and case.json aside: they say
+// when and how the run went, not what it computed.
+std::map<std::string, std::string> contents(const fs::path& out) {
+  std::map<std::string, std::string> m;
+  for (const auto& e : fs::recursive_directory_iterator(out)) {
+    if (!e.is_regular_file()) continue;
+    const std::string rel = fs::relative(e.path(), out).string();
+    if (rel == "log.txt" || rel == "case.json") continue;
+    m[rel] = read_bytes(e.path());
+  }
+  return m;
+}
+
+void expect_same_files(const fs::path& a, const fs::path& b) {
+  const auto ca = contents(a), cb = contents(b);
+  std::set<std::string> na, nb;
+  for (const auto& [k, v] : ca) na.insert(k);
+  for (const auto& [k, v] : cb) nb.insert(k);
+  ASSERT_EQ(na, nb);
+  for (const auto& [k, v] : ca) EXPECT_TRUE(v == cb.at(k)) << k << " differs";
+}
+
+class Resume : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    c_ = parse_case(kCase, "resumable");
+    run_case(c_, options(ref_.path()));
+  }
+  Case c_;
+  TempDir ref_{"resume-ref"}, dir_{"resume"};
+};
+
+TEST_F(Resume, StoppedAndResumedRunWritesTheUninterruptedBytes) {
+  ASSERT_EQ(test::parse_pvd(ref_ / "particles.pvd").size(), 13u);
+  run_stopped(c_, dir_.path(), 7);
+  EXPECT_EQ(entries(dir_ / "checkpoints"), (std::set<std::string>{"000004.ckpt", "000006.ckpt"}));
+  // Frame 7, after the checkpoint, is written again: spoil it to see that it is.
+  write_bytes(dir_ / "particles/000007.vtp", "spoilt");
+  const RunReport r = resume_run(options(dir_.path(), 2));  // and on another thread count
+  EXPECT_EQ(r.frames, 13u);
+  expect_same_files(ref_.path(), dir_.path());
+  EXPECT_EQ(entries(dir_ / "checkpoints"), (std::set<std::string>{"000010.ckpt", "000012.ckpt"}));
+  const std::string log = read_bytes(dir_ / "log.txt");
+  EXPECT_NE(log.find("stopped by a signal"), std::string::npos) << "log.txt was not appended to";
+  EXPECT_NE(log.find("resuming case resumable"), std::string::npos) << log;
+  EXPECT_NE(log.find("000006.ckpt (frame 6"), std::string::npos) << log;
+}
+
+TEST_F(Resume, FallsBackToTheOlderCheckpointWhenTheNewestIsDamaged) {
+  run_stopped(c_, dir_.path(), 7);
+  std::string bad = read_bytes(dir_ / "checkpoints/000006.ckpt");
+  bad[bad.size() / 2] ^= 1;
+  write_bytes(dir_ / "checkpoints/000006.ckpt", bad);
+  std::ostringstream console;
+  RunOptions o = options(dir_.path());
+  o.console = &console;
+  resume_run(o);
+  EXPECT_NE(console.str().find("000006.ckpt: corrupt checkpoint: CRC-32"), std::string::npos)
+      << console.str();
+  EXPECT_NE(console.str().find("000004.ckpt (frame 4"), std::string::npos) << console.str();
+  expect_same_files(ref_.path(), dir_.path());
+}
+
+TEST_F(Resume, EveryCheckpointDamagedIsRefusedNamingEach) {
+  run_stopped(c_, dir_.path(), 7);
+  for (const char* f : {"checkpoints/000004.ckpt", "checkpoints/000006.ckpt"}) {
+    const std::string b = read_bytes(dir_ / f);
+    write_bytes(dir_ / f, b.substr(0, b.size() - 10));
+  }
+  const auto before = contents(dir_.path());
+  try {
+    resume_run(options(dir_.path()));
+    FAIL() << "resumed from damaged checkpoints";
+  } catch (const CheckpointError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("000004.ckpt: truncated"), std::string::npos) << m;
+    EXPECT_NE(m.find("000006.ckpt: truncated"), std::string::npos) << m;
+  }
+  EXPECT_TRUE(contents(dir_.path()) == before) << "a refused resume changed the folder";
+}
+
+TEST_F(Resume, AChangedCaseIsRefusedNamingTheKey) {
+  run_stopped(c_, dir_.path(), 5);
+  const Case longer = parse_case(kCase, "resumable", {"time.end=0.8", "fluid.viscosity=0.6"});
+  write_bytes(dir_ / "case.json", resolved_json(longer));
+  const auto before = contents(dir_.path());
+  try {
+    resume_run(options(dir_.path()));
+    FAIL() << "resumed with a changed case";
+  } catch (const CheckpointError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("case.json is not the case"), std::string::npos) << m;
+    EXPECT_NE(m.find("fluid.viscosity, time.end"), std::string::npos) << m;
+  }
+  EXPECT_TRUE(contents(dir_.path()) == before);
+}
+
+TEST_F(Resume, NoCheckpointOrNoCaseIsRefused) {
+  const Case none = parse_case(kCase, "resumable", {"output.checkpoint_every=0"});
+  run_stopped(none, dir_.path(), 5);
+  EXPECT_FALSE(fs::exists(dir_ / "checkpoints"));
+  try {
+    resume_run(options(dir_.path()));
+    FAIL();
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("no checkpoint"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checkpoint_every = 0"), std::string::npos) << e.what();
+  }
+  fs::remove(dir_ / "case.json");
+  try {
+    resume_run(options(dir_.path()));
+    FAIL();
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("case.json: missing"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Resume, ACompleteRunHasNothingToResume) {
+  const auto before = contents(ref_.path());
+  std::ostringstream console;
+  RunOptions o = options(ref_.path());
+  o.console = &console;
+  const RunReport r = resume_run(o);
+  EXPECT_EQ(r.frames, 13u);
+  EXPECT_NE(console.str().find("nothing to compute"), std::string::npos) << console.str();
+  EXPECT_TRUE(contents(ref_.path()) == before);
+}
+
+TEST(ResumeSurface, SurfaceSeriesIsTrimmedAndRewrittenToo) {
+  const Case c = parse_case(kCase, "resumable",
+                            {"time.end=0.3", "surface.extra_format=ply", "surface.cell_size=1"});
+  ASSERT_TRUE(c.surface_enabled);
+  TempDir ref("resume-ref"), dir("resume");
+  run_case(c, options(ref.path()));
+  run_stopped(c, dir.path(), 3);
+  write_bytes(dir / "surface/000003.ply", "spoilt");
+  resume_run(options(dir.path()));
+  expect_same_files(ref.path(), dir.path());
+  EXPECT_TRUE(fs::exists(dir / "surface/000006.ply"));
+}
+
+// The output folder is shared with the user: a run removes only the files an earlier sph run
+// recorded writing (listed in its collections, its checkpoints), never one that merely looks
+// like them.
+TEST(RunFolder, ARunRemovesOnlyWhatAnEarlierRunRecordedWriting) {
+  TempDir dir("hygiene");
+  const Case c = parse_case(kCase, "resumable");
+  run_case(c, options(dir.path()));
+  ASSERT_TRUE(fs::exists(dir / "particles/000012.vtp"));
+  // The user's files, some named as sph names its own.
+  const std::map<std::string, std::string> mine = {{"particles/000099.vtp", "mine"},
+                                                   {"particles/notes.txt", "notes"},
+                                                   {"checkpoints/000099.ckpt", "not sph's"},
+                                                   {"surface/000001.vtp", "mine too"},
+                                                   {"check.csv", "my,table\n"},
+                                                   {"results.txt", "mine"}};
+  fs::create_directories(dir / "surface");
+  for (const auto& [f, text] : mine) write_bytes(dir / f, text);
+  // A shorter run in the other format: none of the first run's frames may stay.
+  const Case shorter = parse_case(kCase, "resumable", {"time.end=0.1", "output.format=vtu"});
+  std::ostringstream console;
+  RunOptions o = options(dir.path());
+  o.console = &console;
+  run_case(shorter, o);
+  EXPECT_EQ(
+      entries(dir / "particles"),
+      (std::set<std::string>{"000000.vtu", "000001.vtu", "000002.vtu", "000099.vtp", "notes.txt"}));
+  // 13 frames, particles.pvd and 2 checkpoints of the first run.
+  EXPECT_NE(console.str().find("removed 16 file(s) of an earlier run"), std::string::npos)
+      << console.str();
+  for (const auto& [f, text] : mine) EXPECT_EQ(read_bytes(dir / f), text) << f;
+  // And a resume leaves them too.
+  run_stopped(c, dir.path(), 5);
+  resume_run(options(dir.path()));
+  for (const auto& [f, text] : mine) EXPECT_EQ(read_bytes(dir / f), text) << f;
+  EXPECT_TRUE(fs::exists(dir / "particles/000012.vtp"));
+  EXPECT_FALSE(fs::exists(dir / "particles/000000.vtu"));
+}
+
+}  // namespace
+}  // namespace sph::io
