@@ -12,38 +12,18 @@
 #include <sstream>
 #include <string>
 
+#include "cli_run.h"
 #include "io/surface_io.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kSph = SPH_BINARY;
-const fs::path kSource = SPH_SOURCE_DIR;
-
-struct Result {
-  int status = -1;
-  std::string out;  // stdout and stderr together
-};
-
-Result run(const std::string& args) {
-  Result r;
-  const std::string cmd = args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf;
-  while (std::fgets(buf.data(), buf.size(), p)) r.out += buf.data();
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using sph::test::kSource;
+using sph::test::kSph;
+using sph::test::Result;
+using sph::test::run;
+using sph::test::slurp;
 
 class Cli : public ::testing::Test {
  protected:

@@ -51,6 +51,16 @@ void expect_same_particles(const Particles& a, const Particles& b) {
   }
 }
 
+// Why read_checkpoint refuses the file ("accepted" when it does not).
+std::string refusal(const std::filesystem::path& file) {
+  try {
+    read_checkpoint(file);
+  } catch (const CheckpointError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
 // A checkpoint of the small case after 7 steps, with a registered 2-component field and two
 // scalars, so every part of the format holds something.
 Checkpoint sample(const Case& c) {
@@ -109,14 +119,9 @@ TEST(Checkpoint, AnyDamagedByteFailsTheChecksumNamingTheFile) {
     std::string bad = good;
     bad[at] = static_cast<char>(bad[at] ^ 0x10);
     write_bytes(file, bad);
-    try {
-      read_checkpoint(file);
-      ADD_FAILURE() << "a damaged byte at " << at << " was accepted";
-    } catch (const CheckpointError& e) {
-      const std::string m = e.what();
-      EXPECT_NE(m.find(file.string()), std::string::npos) << m;
-      EXPECT_NE(m.find("CRC-32"), std::string::npos) << "byte " << at << ": " << m;
-    }
+    const std::string m = refusal(file);
+    EXPECT_NE(m.find(file.string() + ": corrupt checkpoint: CRC-32"), std::string::npos)
+        << "byte " << at << ": " << m;
     ++checked;
   }
   EXPECT_GT(checked, 200);
@@ -131,18 +136,13 @@ TEST(Checkpoint, TruncatedFileIsRefused) {
   for (const std::size_t keep :
        {std::size_t(12), std::size_t(20), std::size_t(24), good.size() / 2, good.size() - 1}) {
     write_bytes(file, good.substr(0, keep));
-    try {
-      read_checkpoint(file);
-      ADD_FAILURE() << "a file cut at " << keep << " bytes was accepted";
-    } catch (const CheckpointError& e) {
-      const std::string m = e.what();
-      EXPECT_NE(m.find(file.string()), std::string::npos) << m;
-      EXPECT_NE(m.find("truncated"), std::string::npos) << keep << ": " << m;
-    }
+    const std::string m = refusal(file);
+    EXPECT_NE(m.find(file.string() + ": truncated checkpoint"), std::string::npos)
+        << keep << ": " << m;
   }
   write_bytes(file, "SPH");
-  EXPECT_THROW(read_checkpoint(file), CheckpointError);
-  EXPECT_THROW(read_checkpoint(dir / "missing.ckpt"), CheckpointError);
+  EXPECT_NE(refusal(file).find("not an sph checkpoint"), std::string::npos);
+  EXPECT_NE(refusal(dir / "missing.ckpt").find("cannot open"), std::string::npos);
 }
 
 TEST(Checkpoint, OtherVersionByteOrderOrFileIsNamed) {
@@ -151,14 +151,9 @@ TEST(Checkpoint, OtherVersionByteOrderOrFileIsNamed) {
   const auto file = dir / "000002.ckpt";
   write_checkpoint(sample(c), file);
   const std::string good = read_bytes(file);
-  auto message = [&](const std::string& bytes) -> std::string {
+  auto message = [&](const std::string& bytes) {
     write_bytes(file, bytes);
-    try {
-      read_checkpoint(file);
-    } catch (const CheckpointError& e) {
-      return e.what();
-    }
-    return "accepted";
+    return refusal(file);
   };
   std::string v2 = good;
   const uint32_t two = 2;

@@ -68,6 +68,20 @@ std::map<std::string, std::string> contents(const fs::path& out) {
   return m;
 }
 
+// The message with which resume_run refuses the folder ("resumed" if it does not), and whether
+// the refusal left the folder as it was.
+std::string refusal(const fs::path& out) {
+  const auto before = contents(out);
+  std::string m = "resumed";
+  try {
+    resume_run(options(out));
+  } catch (const CheckpointError& e) {
+    m = e.what();
+  }
+  EXPECT_TRUE(contents(out) == before) << "a refused resume changed the folder";
+  return m;
+}
+
 void expect_same_files(const fs::path& a, const fs::path& b) {
   const auto ca = contents(a), cb = contents(b);
   std::set<std::string> na, nb;
@@ -124,52 +138,30 @@ TEST_F(Resume, EveryCheckpointDamagedIsRefusedNamingEach) {
     const std::string b = read_bytes(dir_ / f);
     write_bytes(dir_ / f, b.substr(0, b.size() - 10));
   }
-  const auto before = contents(dir_.path());
-  try {
-    resume_run(options(dir_.path()));
-    FAIL() << "resumed from damaged checkpoints";
-  } catch (const CheckpointError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("000004.ckpt: truncated"), std::string::npos) << m;
-    EXPECT_NE(m.find("000006.ckpt: truncated"), std::string::npos) << m;
-  }
-  EXPECT_TRUE(contents(dir_.path()) == before) << "a refused resume changed the folder";
+  const std::string m = refusal(dir_.path());
+  EXPECT_NE(m.find("000004.ckpt: truncated"), std::string::npos) << m;
+  EXPECT_NE(m.find("000006.ckpt: truncated"), std::string::npos) << m;
 }
 
 TEST_F(Resume, AChangedCaseIsRefusedNamingTheKey) {
   run_stopped(c_, dir_.path(), 5);
   const Case longer = parse_case(kCase, "resumable", {"time.end=0.8", "fluid.viscosity=0.6"});
   write_bytes(dir_ / "case.json", resolved_json(longer));
-  const auto before = contents(dir_.path());
-  try {
-    resume_run(options(dir_.path()));
-    FAIL() << "resumed with a changed case";
-  } catch (const CheckpointError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("case.json is not the case"), std::string::npos) << m;
-    EXPECT_NE(m.find("fluid.viscosity, time.end"), std::string::npos) << m;
-  }
-  EXPECT_TRUE(contents(dir_.path()) == before);
+  const std::string m = refusal(dir_.path());
+  EXPECT_NE(m.find("case.json is not the case"), std::string::npos) << m;
+  EXPECT_NE(m.find("fluid.viscosity, time.end"), std::string::npos) << m;
 }
 
 TEST_F(Resume, NoCheckpointOrNoCaseIsRefused) {
   const Case none = parse_case(kCase, "resumable", {"output.checkpoint_every=0"});
   run_stopped(none, dir_.path(), 5);
   EXPECT_FALSE(fs::exists(dir_ / "checkpoints"));
-  try {
-    resume_run(options(dir_.path()));
-    FAIL();
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("no checkpoint"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("checkpoint_every = 0"), std::string::npos) << e.what();
-  }
+  const std::string none_m = refusal(dir_.path());
+  EXPECT_NE(none_m.find("no checkpoint"), std::string::npos) << none_m;
+  EXPECT_NE(none_m.find("checkpoint_every = 0"), std::string::npos) << none_m;
   fs::remove(dir_ / "case.json");
-  try {
-    resume_run(options(dir_.path()));
-    FAIL();
-  } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("case.json: missing"), std::string::npos) << e.what();
-  }
+  const std::string missing = refusal(dir_.path());
+  EXPECT_NE(missing.find("case.json: missing"), std::string::npos) << missing;
 }
 
 TEST_F(Resume, ACompleteRunHasNothingToResume) {
