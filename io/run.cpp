@@ -90,13 +90,20 @@ bool all_digits(const std::string& s) {
          std::all_of(s.begin(), s.end(), [](char ch) { return ch >= '0' && ch <= '9'; });
 }
 
-// "particles/000042.vtp" -> "000042.vtp" when rel names a plain file directly in sub/ (a .pvd
-// that points anywhere else, "../x" say, is not followed); "" otherwise.
-std::string file_in(const std::string& rel, const std::string& sub) {
+// A name sph gives the files of a series: NNNNNN.vtp/.vtu/.ply/.obj, or NNNNNN.ckpt.
+bool is_frame_name(const std::string& name) {
+  const fs::path p(name);
+  const std::string stem = p.stem().string(), ext = p.extension().string();
+  return stem.size() >= 6 && all_digits(stem) &&
+         (ext == ".vtp" || ext == ".vtu" || ext == ".ply" || ext == ".obj" || ext == ".ckpt");
+}
+
+// "particles/000042.vtp" -> "000042.vtp" when rel names a frame file directly in sub/; ""
+// otherwise (a .pvd entry pointing anywhere else, "../x" or "notes.txt", is not followed).
+std::string frame_in(const std::string& rel, const std::string& sub) {
   if (rel.size() <= sub.size() + 1 || rel.compare(0, sub.size() + 1, sub + "/") != 0) return "";
   const std::string name = rel.substr(sub.size() + 1);
-  if (name.find('/') != std::string::npos || name == "." || name == "..") return "";
-  return name;
+  return is_frame_name(name) ? name : "";
 }
 
 // The DataSets of a collection, or none when it is missing or unreadable.
@@ -126,11 +133,7 @@ std::size_t remove_temporaries(const fs::path& out) {
           !all_digits(n.substr(tmp + 4)))
         continue;
       const std::string name = n.substr(1, tmp - 1);
-      const std::string stem = fs::path(name).stem().string(), ext = fs::path(name).extension();
-      const bool frame =
-          stem.size() >= 6 && all_digits(stem) &&
-          (ext == ".vtp" || ext == ".vtu" || ext == ".ply" || ext == ".obj" || ext == ".ckpt");
-      if (frame || (dir == out && fixed.count(name))) doomed.push_back(e.path());
+      if (is_frame_name(name) || (dir == out && fixed.count(name))) doomed.push_back(e.path());
     }
     for (const fs::path& f : doomed)
       if (fs::remove(f, ec)) ++removed;
@@ -159,7 +162,7 @@ std::size_t remove_earlier_run(const fs::path& out) {
     const fs::path pvd = out / (std::string(sub) + ".pvd");
     const std::vector<PvdEntry> entries = listed_in(pvd);
     for (const PvdEntry& e : entries) {
-      const std::string name = file_in(e.file, sub);
+      const std::string name = frame_in(e.file, sub);
       if (name.empty()) continue;
       remove(out / sub / name);
       if (std::string(sub) == "surface" && extra != "none")
@@ -309,11 +312,11 @@ std::size_t trim_series(const Case& c, const fs::path& out, std::size_t k,
     if (fs::is_regular_file(f, ec) && fs::remove(f, ec)) ++removed;
   };
   for (const PvdEntry& e : old_particles) {
-    const std::string name = file_in(e.file, "particles");
+    const std::string name = frame_in(e.file, "particles");
     if (!name.empty() && !keep_particles.count(name)) remove(out / "particles" / name);
   }
   for (const PvdEntry& e : old_surface) {
-    const std::string name = file_in(e.file, "surface");
+    const std::string name = frame_in(e.file, "surface");
     if (name.empty() || keep_surface.count(name)) continue;
     remove(out / "surface" / name);
     if (c.surface_output.extra_format != "none")

@@ -205,6 +205,13 @@ TEST(RunFolder, ARunRemovesOnlyWhatAnEarlierRunRecordedWriting) {
                                                    {"results.txt", "mine"}};
   fs::create_directories(dir / "surface");
   for (const auto& [f, text] : mine) write_bytes(dir / f, text);
+  // A collection edited to list files that are not frames: not followed.
+  std::string pvd = read_bytes(dir / "particles.pvd");
+  pvd.replace(pvd.find("  </Collection>"), 0,
+              "    <DataSet timestep=\"9\" file=\"particles/notes.txt\"/>\n"
+              "    <DataSet timestep=\"9\" file=\"../results.txt\"/>\n"
+              "    <DataSet timestep=\"9\" file=\"results.txt\"/>\n");
+  write_bytes(dir / "particles.pvd", pvd);
   // A shorter run in the other format: none of the first run's frames may stay.
   const Case shorter = parse_case(kCase, "resumable", {"time.end=0.1", "output.format=vtu"});
   std::ostringstream console;
