@@ -1,8 +1,14 @@
 #include "io/run.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 #include <fstream>
 #include <iomanip>
@@ -261,6 +267,29 @@ std::vector<double> frame_times(const TimeDef& time) {
 }
 
 namespace {
+
+// One run per output folder at a time (a resume while the run it continues still goes would
+// interleave two series): an advisory lock on OUT/log.txt, held for the run and released by the
+// kernel however the process ends, SIGKILL included.
+class FolderLock {
+ public:
+  explicit FolderLock(const fs::path& out) {
+    const fs::path log = out / "log.txt";
+    fd_ = ::open(log.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw IoError(log.string() + ": cannot open the log: " + std::strerror(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw CaseError(out.string() + ": another sph run is writing into this folder; let it " +
+                      "end (or stop it) first");
+    }
+  }
+  ~FolderLock() { ::close(fd_); }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 // Where a resumed run starts: the checkpoint, and the checkpoint files it may prune later.
 struct ResumePoint {
@@ -533,6 +562,10 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
 }  // namespace
 
 RunReport run_case(const Case& c, const RunOptions& o) {
+  std::error_code ec;
+  fs::create_directories(o.out, ec);
+  if (ec) throw IoError(o.out.string() + ": cannot create the output folder: " + ec.message());
+  const FolderLock lock(o.out);
   return execute(c, o, nullptr);
 }
 
@@ -544,6 +577,7 @@ RunReport resume_run(const RunOptions& o) {
   if (!fs::is_regular_file(case_file, ec))
     throw CheckpointError(case_file.string() + ": missing; " + o.out.string() +
                           " is not the output folder of an sph run");
+  const FolderLock lock(o.out);
   const Case c = load_case(case_file);
   const std::string identity = resolved_json(c);
 

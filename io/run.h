@@ -60,7 +60,8 @@ struct RunReport {
 
 // Throws UnstableError (after the frames before it are safely written and listed), IoError.
 // Before it writes, it removes what an earlier run recorded writing in the folder (the files its
-// .pvd collections list, its checkpoints, temporaries), never any other file.
+// .pvd collections list, its checkpoints, temporaries), never any other file. Throws CaseError
+// when another run (or resume) is writing into the folder.
 RunReport run_case(const Case& c, const RunOptions& options);
 
 // `sph run --resume OUT`: continues the run in options.out (the case is OUT/case.json) from its

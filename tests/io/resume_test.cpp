@@ -1,7 +1,10 @@
 // resume_run (io/run.h): a run stopped after some frames and resumed writes every file, frames,
 // collections and checkpoints, byte for byte as a run that never stopped; damaged checkpoints,
 // a changed case and a missing one are refused; and a run removes only what sph wrote.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <fstream>
@@ -162,6 +165,39 @@ TEST_F(Resume, NoCheckpointOrNoCaseIsRefused) {
   fs::remove(dir_ / "case.json");
   const std::string missing = refusal(dir_.path());
   EXPECT_NE(missing.find("case.json: missing"), std::string::npos) << missing;
+}
+
+TEST_F(Resume, AKillWhileACheckpointIsWrittenLeavesThePreviousOne) {
+  run_stopped(c_, dir_.path(), 7);
+  // What a process killed while writing the checkpoint after frame 6 leaves: a part of it under
+  // the temporary name, and the one after frame 4 in place.
+  const std::string whole = read_bytes(dir_ / "checkpoints/000006.ckpt");
+  fs::remove(dir_ / "checkpoints/000006.ckpt");
+  write_bytes(dir_ / "checkpoints/.000006.ckpt.tmp4242", whole.substr(0, whole.size() / 3));
+  std::ostringstream console;
+  RunOptions o = options(dir_.path());
+  o.console = &console;
+  resume_run(o);
+  EXPECT_NE(console.str().find("000004.ckpt (frame 4"), std::string::npos) << console.str();
+  expect_same_files(ref_.path(), dir_.path());  // the temporary is gone too
+}
+
+TEST_F(Resume, OneRunPerFolderAtATime) {
+  run_stopped(c_, dir_.path(), 5);
+  // As a run still going holds it.
+  const int fd = ::open((dir_ / "log.txt").c_str(), O_WRONLY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  EXPECT_THROW(resume_run(options(dir_.path())), CaseError);
+  try {
+    run_case(c_, options(dir_.path()));
+    ADD_FAILURE() << "a second run wrote into the folder";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("another sph run is writing"), std::string::npos);
+  }
+  ::close(fd);
+  resume_run(options(dir_.path()));
+  expect_same_files(ref_.path(), dir_.path());
 }
 
 TEST_F(Resume, ACompleteRunHasNothingToResume) {
