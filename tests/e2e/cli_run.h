@@ -1,7 +1,9 @@
 // Running the sph executable from the end-to-end tests: its status and everything it printed.
 #pragma once
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -31,6 +33,17 @@ inline Result run(const std::string& args) {
   const int st = pclose(p);
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
+}
+
+// A fresh, empty folder for the running test: prefix, the test's name and this process's id.
+inline std::filesystem::path fresh_test_dir(const std::string& prefix) {
+  const std::filesystem::path d =
+      std::filesystem::temp_directory_path() /
+      (prefix + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+       std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
 }
 
 inline std::string slurp(const std::filesystem::path& f) {

@@ -27,14 +27,7 @@ using sph::test::slurp;
 
 class Cli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ =
-        fs::temp_directory_path() /
-        ("sph_e2e_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-         "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = sph::test::fresh_test_dir("sph_e2e_"); }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path write_case(const std::string& name, const std::string& text) {
     const fs::path f = dir_ / name;

@@ -35,14 +35,7 @@ std::map<std::string, std::string> contents(const fs::path& out) {
 
 class ResumeCli : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("sph_e2e_resume_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = sph::test::fresh_test_dir("sph_e2e_resume_"); }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;
 };

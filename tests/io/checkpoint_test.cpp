@@ -106,20 +106,30 @@ TEST(Checkpoint, RoundTripKeepsEveryByte) {
       << "a temporary was left behind";
 }
 
-TEST(Checkpoint, AnyDamagedByteFailsTheChecksumNamingTheFile) {
-  const Case c = parse_case(kSmall, "small");
-  TempDir dir("ckpt");
-  const auto file = dir / "000002.ckpt";
-  write_checkpoint(sample(c), file);
-  const std::string good = read_bytes(file);
+// A good checkpoint file to spoil, and the reader's verdict on a spoilt version of its bytes.
+class Damaged : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    write_checkpoint(sample(parse_case(kSmall, "small")), file);
+    good = read_bytes(file);
+  }
+  std::string refused(const std::string& bytes) {
+    write_bytes(file, bytes);
+    return refusal(file);
+  }
+  TempDir dir{"ckpt"};
+  const std::filesystem::path file = dir / "000002.ckpt";
+  std::string good;
+};
+
+TEST_F(Damaged, AnyDamagedByteFailsTheChecksumNamingTheFile) {
   // CRC-32 detects every error burst up to 32 bits: each single damaged byte is caught. The
   // header's own fields are checked before the CRC, with messages of their own.
   int checked = 0;
   for (std::size_t at = 24; at < good.size(); at += (at < 200 ? 1 : 53)) {
     std::string bad = good;
     bad[at] = static_cast<char>(bad[at] ^ 0x10);
-    write_bytes(file, bad);
-    const std::string m = refusal(file);
+    const std::string m = refused(bad);
     EXPECT_NE(m.find(file.string() + ": corrupt checkpoint: CRC-32"), std::string::npos)
         << "byte " << at << ": " << m;
     ++checked;
@@ -127,48 +137,32 @@ TEST(Checkpoint, AnyDamagedByteFailsTheChecksumNamingTheFile) {
   EXPECT_GT(checked, 200);
 }
 
-TEST(Checkpoint, TruncatedFileIsRefused) {
-  const Case c = parse_case(kSmall, "small");
-  TempDir dir("ckpt");
-  const auto file = dir / "000002.ckpt";
-  write_checkpoint(sample(c), file);
-  const std::string good = read_bytes(file);
+TEST_F(Damaged, TruncatedFileIsRefused) {
   for (const std::size_t keep :
        {std::size_t(12), std::size_t(20), std::size_t(24), good.size() / 2, good.size() - 1}) {
-    write_bytes(file, good.substr(0, keep));
-    const std::string m = refusal(file);
+    const std::string m = refused(good.substr(0, keep));
     EXPECT_NE(m.find(file.string() + ": truncated checkpoint"), std::string::npos)
         << keep << ": " << m;
   }
-  write_bytes(file, "SPH");
-  EXPECT_NE(refusal(file).find("not an sph checkpoint"), std::string::npos);
+  EXPECT_NE(refused("SPH").find("not an sph checkpoint"), std::string::npos);
   EXPECT_NE(refusal(dir / "missing.ckpt").find("cannot open"), std::string::npos);
 }
 
-TEST(Checkpoint, OtherVersionByteOrderOrFileIsNamed) {
-  const Case c = parse_case(kSmall, "small");
-  TempDir dir("ckpt");
-  const auto file = dir / "000002.ckpt";
-  write_checkpoint(sample(c), file);
-  const std::string good = read_bytes(file);
-  auto message = [&](const std::string& bytes) {
-    write_bytes(file, bytes);
-    return refusal(file);
-  };
+TEST_F(Damaged, OtherVersionByteOrderOrFileIsNamed) {
   std::string v2 = good;
   const uint32_t two = 2;
   std::memcpy(v2.data() + 8, &two, 4);
-  const std::string m = message(v2);
+  const std::string m = refused(v2);
   EXPECT_NE(m.find("format version 2"), std::string::npos) << m;
   EXPECT_NE(m.find("reads version 1"), std::string::npos) << m;
   std::string swapped = good;
   std::swap(swapped[12], swapped[15]);
   std::swap(swapped[13], swapped[14]);
-  EXPECT_NE(message(swapped).find("other byte order"), std::string::npos) << message(swapped);
-  EXPECT_NE(message("<?xml version=\"1.0\"?><VTKFile/>").find("not an sph checkpoint"),
+  EXPECT_NE(refused(swapped).find("other byte order"), std::string::npos) << refused(swapped);
+  EXPECT_NE(refused("<?xml version=\"1.0\"?><VTKFile/>").find("not an sph checkpoint"),
             std::string::npos);
   EXPECT_FALSE(looks_like_checkpoint(file));
-  EXPECT_NE(message(good + "x").find("header says"), std::string::npos);
+  EXPECT_NE(refused(good + "x").find("header says"), std::string::npos);
 }
 
 TEST(Checkpoint, RestoredSimulationContinuesBitForBitOnAnyThreadCount) {
