@@ -159,11 +159,13 @@ class Cursor {
   std::size_t at_ = 0;
 };
 
+// The bytes are checked to be there before anything is allocated, so a crafted count cannot
+// make the reader allocate more than the file holds.
 template <class T>
 void copy_array(Cursor& in, std::vector<T>& out, std::size_t n, const char* what) {
+  const char* src = in.take(uint64_t(n) * sizeof(T), what);
   out.resize(n);
-  std::memcpy(static_cast<void*>(out.data()), in.take(uint64_t(n) * sizeof(T), what),
-              n * sizeof(T));
+  std::memcpy(static_cast<void*>(out.data()), src, n * sizeof(T));
 }
 
 }  // namespace
@@ -309,8 +311,9 @@ Checkpoint read_checkpoint(const fs::path& file) {
         break;
       default: {
         if (p.find_field(fname)) cur.fail("field \"" + fname + "\" appears twice");
-        std::vector<float>& data = p.add_field(fname, static_cast<int>(components));
-        copy_array(cur, data, n * components, "a field's values");
+        std::vector<float> values;
+        copy_array(cur, values, n * components, "a field's values");
+        p.add_field(fname, static_cast<int>(components)) = std::move(values);
       }
     }
   }

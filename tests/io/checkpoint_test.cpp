@@ -148,6 +148,36 @@ TEST_F(Damaged, TruncatedFileIsRefused) {
   EXPECT_NE(refusal(dir / "missing.ckpt").find("cannot open"), std::string::npos);
 }
 
+// Damage that keeps the CRC right (a writer's bug, or a crafted file): the structure is checked
+// too, and nothing is allocated beyond what the file holds.
+TEST_F(Damaged, BadStructureWithARightChecksumIsRefused) {
+  auto resealed = [](std::string b) {
+    const uint32_t crc = crc32(std::string_view(b.data(), b.size() - 4));
+    std::memcpy(b.data() + b.size() - 4, &crc, 4);
+    return b;
+  };
+  EXPECT_EQ(refused(resealed(good)), "accepted");
+  const std::size_t name = good.find("position");  // u64 count, u32 fields, u32 length, name
+  ASSERT_NE(name, std::string::npos);
+  std::string b = good;
+  const uint64_t huge = uint64_t(1) << 40;
+  std::memcpy(b.data() + name - 16, &huge, 8);
+  EXPECT_NE(refused(resealed(b)).find("corrupt checkpoint: particle count"), std::string::npos)
+      << refused(resealed(b));
+  b = good;
+  b[name + 4] = '1';
+  EXPECT_NE(refused(resealed(b)).find("\"posi1ion\""), std::string::npos) << refused(resealed(b));
+  b = good;
+  const uint32_t five = 5;
+  std::memcpy(b.data() + name - 8, &five, 4);
+  EXPECT_NE(refused(resealed(b)).find("fewer than the 6"), std::string::npos);
+  b = good;
+  const uint32_t more = 8;  // one field more than the file holds
+  std::memcpy(b.data() + name - 8, &more, 4);
+  EXPECT_NE(refused(resealed(b)).find("runs past the end"), std::string::npos)
+      << refused(resealed(b));
+}
+
 TEST_F(Damaged, OtherVersionByteOrderOrFileIsNamed) {
   std::string v2 = good;
   const uint32_t two = 2;
