@@ -47,15 +47,22 @@ RunOptions options(const fs::path& out, int threads = 1) {
   return o;
 }
 
-// Runs the case and stops it (as SIGINT would) once frame `stop_after` is written.
-void run_stopped(const Case& c, const fs::path& out, std::size_t stop_after) {
+// Runs the case and stops it (as SIGINT would) once frame `stop_after` is written; returns the
+// message it stopped with.
+std::string run_stopped(const Case& c, const fs::path& out, std::size_t stop_after) {
   std::atomic<bool> stop{false};
   RunOptions o = options(out);
   o.stop = &stop;
   o.after_frame = [&](std::size_t k) {
     if (k == stop_after) stop = true;
   };
-  EXPECT_THROW(run_case(c, o), Interrupted);
+  try {
+    run_case(c, o);
+  } catch (const Interrupted& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "the run was not stopped";
+  return "";
 }
 
 // Every file under a folder (relative path -> bytes), log.txt and case.json aside: they say
@@ -106,7 +113,10 @@ class Resume : public ::testing::Test {
 
 TEST_F(Resume, StoppedAndResumedRunWritesTheUninterruptedBytes) {
   ASSERT_EQ(test::parse_pvd(ref_ / "particles.pvd").size(), 13u);
-  run_stopped(c_, dir_.path(), 7);
+  const std::string stopped = run_stopped(c_, dir_.path(), 7);
+  EXPECT_NE(stopped.find("sph run --resume " + dir_.path().string() + " continues from frame 6"),
+            std::string::npos)
+      << stopped;
   EXPECT_EQ(entries(dir_ / "checkpoints"), (std::set<std::string>{"000004.ckpt", "000006.ckpt"}));
   // Frame 7, after the checkpoint, is written again: spoil it to see that it is.
   write_bytes(dir_ / "particles/000007.vtp", "spoilt");
