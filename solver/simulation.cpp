@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "solver/errors.h"
 
@@ -76,7 +77,7 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   }
   for (const EmitterDef& e : scene_.emitters) {
     disc_points_.push_back(emitter_disc(e, scene_.particles.spacing));
-    discs_.push_back(0);
+    discs_.push_back(0.0);
   }
   sample_boundary();
 }
@@ -541,7 +542,7 @@ void Simulation::emit() {
   const auto t0 = SteadyClock::now();
   const float s = scene_.particles.spacing;
   const double particle_volume = double(s) * s * s;
-  int64_t added = 0;
+  double added = 0;
   for (std::size_t q = 0; q < scene_.emitters.size(); ++q) {
     const EmitterDef& e = scene_.emitters[q];
     const std::vector<Vec3>& disc = disc_points_[q];
@@ -559,8 +560,8 @@ void Simulation::emit() {
         particles_.add(centre + d, v);
         particles_.acceleration.back() = scene_.gravity;
       }
-      added += int64_t(disc.size());
-      ++discs_[q];
+      added += double(disc.size());
+      discs_[q] += 1;
     }
   }
   emitted_ += added;
@@ -688,7 +689,7 @@ void Simulation::evaluate() {
       break;
   }
   if (!bx_.empty()) add_boundary_forces();
-  accelerations_current_ = true;
+  accelerations_current_ = 1.0;
 }
 
 double Simulation::step(double dt_max) {
@@ -697,10 +698,10 @@ double Simulation::step(double dt_max) {
   if (leapfrog_) {
     // Kick-drift-kick: a(x_n) is left from the previous step (or computed now), the drift moves
     // to x_{n+1} with v_{n+1/2}, and a(x_{n+1}) closes the step and opens the next.
-    if (!accelerations_current_) evaluate();
+    if (accelerations_current_ == 0.0) evaluate();
     dt = next_step(dt_max);
     advance(dt, 1);
-    accelerations_current_ = false;
+    accelerations_current_ = 0.0;
     evaluate();
     advance(dt, 2);
     count(Model::LeapFrog, 0, n);
@@ -708,7 +709,7 @@ double Simulation::step(double dt_max) {
     evaluate();
     dt = next_step(dt_max);
     advance(dt, 0);
-    accelerations_current_ = false;
+    accelerations_current_ = 0.0;
     count(Model::Trapezoid, 0, n);
   }
   count(scene_.time.adaptive ? Model::AdaptiveStep : Model::FixedStep, 0, n);
@@ -753,6 +754,77 @@ std::size_t Simulation::memory_bytes() const {
   b += bytes(bx_) + bytes(bpsi_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
   for (const auto& l : nb_) b += bytes(l);
   return b + grid_.memory_bytes();
+}
+
+// A model with state beyond the particles and time adds its line here, e.g.
+// {"adaptive_dt.current", &self.dt_current_}: checkpoints then carry it with no format change.
+template <class Self>
+auto Simulation::scalar_slots(Self& self) {
+  using Pointer = decltype(&self.time_);  // double* or const double*
+  std::vector<std::pair<std::string, Pointer>> slots;
+  slots.emplace_back("leapfrog.accelerations_current", &self.accelerations_current_);
+  slots.emplace_back("emitters.particles", &self.emitted_);
+  for (std::size_t q = 0; q < self.discs_.size(); ++q)
+    slots.emplace_back("emitters[" + std::to_string(q) + "].discs", &self.discs_[q]);
+  return slots;
+}
+
+SimulationState Simulation::save_state() const {
+  SimulationState s;
+  s.particles = particles_;
+  s.time = time_;
+  s.steps = steps_;
+  for (const auto& [name, value] : scalar_slots(*this)) s.scalars.emplace_back(name, *value);
+  return s;
+}
+
+void Simulation::restore_state(const SimulationState& s) {
+  const Particles& p = s.particles;
+  const std::size_t n = p.size();
+  auto bad = [](const std::string& what) { throw std::invalid_argument(what); };
+  if (p.velocity.size() != n || p.acceleration.size() != n || p.density.size() != n ||
+      p.pressure.size() != n || p.id.size() != n)
+    bad("the state's particle arrays have different lengths");
+  const std::vector<FieldView> theirs = p.fields();
+  for (const FieldView& f : theirs) {
+    const std::vector<float>* data = p.find_field(f.name);
+    if (data && data->size() != n * std::size_t(f.components))
+      bad("the state's field \"" + f.name + "\" has " + std::to_string(data->size()) +
+          " values for " + std::to_string(n) + " particles of " + std::to_string(f.components) +
+          " component(s)");
+  }
+  for (const FieldView& mine : particles_.fields()) {
+    const auto it = std::find_if(theirs.begin(), theirs.end(),
+                                 [&](const FieldView& f) { return f.name == mine.name; });
+    if (it == theirs.end()) bad("the state lacks the field \"" + mine.name + "\"");
+    if (it->components != mine.components || it->type != mine.type)
+      bad("the state's field \"" + mine.name + "\" has " + std::to_string(it->components) +
+          " component(s), this simulation's " + std::to_string(mine.components));
+  }
+  const auto slots = scalar_slots(*this);
+  for (const auto& [name, value] : s.scalars)
+    if (std::none_of(slots.begin(), slots.end(), [&](const auto& q) { return name == q.first; }))
+      bad("the state holds a scalar \"" + name + "\" that this simulation does not keep");
+  for (const auto& [name, value] : slots)
+    if (std::none_of(s.scalars.begin(), s.scalars.end(),
+                     [&](const auto& q) { return q.first == name; }))
+      bad(std::string("the state lacks the scalar \"") + name + "\"");
+
+  // Into the existing arrays, so references a model holds to its registered fields stay valid.
+  particles_.position = p.position;
+  particles_.velocity = p.velocity;
+  particles_.acceleration = p.acceleration;
+  particles_.density = p.density;
+  particles_.pressure = p.pressure;
+  particles_.id = p.id;
+  for (const FieldView& f : theirs)
+    if (const std::vector<float>* data = p.find_field(f.name))
+      particles_.add_field(f.name, f.components) = *data;
+  time_ = s.time;
+  steps_ = s.steps;
+  for (const auto& [name, value] : s.scalars)
+    for (const auto& [slot, target] : slots)
+      if (name == slot) *target = value;
 }
 
 double Simulation::kinetic_energy() const {

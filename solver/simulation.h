@@ -94,6 +94,18 @@ struct StepLimits {
 // force ...); use --set time.dt=0.0036 or smaller": the sentence a failed step check ends with.
 std::string dt_against_limits(double dt, const StepLimits& limits);
 
+// Everything a simulation needs to continue bit for bit (what a checkpoint holds). The particles
+// are in their stored order, not id order: each step's counting sort is stable, so the order of
+// the next step, and with it every float sum, depends on this one's. Every array and every
+// registered field is included. scalars: the models' state beyond the particles, by name (an
+// adaptive step's current dt, say), so a model adds state without a new checkpoint format.
+struct SimulationState {
+  Particles particles;
+  double time = 0;  // s
+  int64_t steps = 0;
+  std::vector<std::pair<std::string, double>> scalars;
+};
+
 class Simulation {
  public:
   // scene must have been resolve()d. threads: OpenMP threads for the particle loops (>= 1).
@@ -146,9 +158,16 @@ class Simulation {
   const std::vector<float>& boundary_volumes() const { return bpsi_; }
   double mass() const { return double(scene_.fluid.particle_mass) * double(particles_.size()); }
   // Fluid volume and mass the emitters have added so far.
-  int64_t emitted_particles() const { return emitted_; }
+  int64_t emitted_particles() const { return int64_t(emitted_); }
   int threads() const { return threads_; }
   std::size_t memory_bytes() const;
+
+  // The state now, and a state to continue from (one that save_state() of a simulation of the
+  // same scene returned). restore_state throws std::invalid_argument naming what does not fit:
+  // arrays of different lengths, a field this simulation registered that the state lacks (or
+  // has with other components), a scalar it keeps that the state lacks, or one it does not know.
+  SimulationState save_state() const;
+  void restore_state(const SimulationState& state);
 
   double kinetic_energy() const;  // J
   Vec3 momentum() const;          // kg m/s
@@ -171,6 +190,9 @@ class Simulation {
   }
   bool any_neighbours() const;  // after compute_density: some particle has one within h
   void refuse_far_above_cfl(double dt) const;  // the check before a step moves anything
+  // The named scalars of SimulationState: {name, pointer to the member} for this or a const this.
+  template <class Self>
+  static auto scalar_slots(Self& self);
   [[noreturn]] void report_fault(double dt, int32_t bad_value, int32_t outside,
                                  int32_t too_fast) const;
 
@@ -186,17 +208,17 @@ class Simulation {
   // The declared models, decoded from the scene once.
   bool tait_ = false, symmetric_ = false, monaghan_ = false, tension_ = false, leapfrog_ = false;
   double sound_speed_ = 0;
-  bool accelerations_current_ = false;  // leap-frog: acceleration holds a(x, v) of this state
-  std::vector<float> q_;                // p / rho^2 (symmetric pressure force)
+  // State beyond the particles, in doubles so checkpoints carry it (scalar_slots): leap-frog's
+  // "acceleration holds a(x, v) of this state" (0 or 1), the emitters' discs and particles so far.
+  double accelerations_current_ = 0;
+  std::vector<float> q_;  // p / rho^2 (symmetric pressure force)
   // Boundary particles, in their grid's cell order.
   std::vector<Vec3> bx_;
   std::vector<float> bpsi_;
   UniformGrid bgrid_;
-  // Emitters: discs emitted so far by each, and the disc's lattice.
-  std::vector<int64_t> discs_;
-  std::vector<std::vector<Vec3>> disc_points_;
-  int64_t emitted_ = 0;
-  int32_t next_id_ = 0;
+  std::vector<double> discs_;
+  double emitted_ = 0;
+  std::vector<std::vector<Vec3>> disc_points_;  // each emitter's disc lattice
   double start_speed_ = 0;  // max |v| at the start of the last step, m/s (for report_fault)
   std::vector<float> px_, py_, pz_, vx_, vy_, vz_;  // split copies, refreshed every step
   // Neighbours found by the density pass, reused by the force pass: chunk q covers particles

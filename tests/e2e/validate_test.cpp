@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "command.h"
+#include "cli_run.h"
 
 namespace fs = std::filesystem;
 using sph::test::kSource;
