@@ -226,6 +226,35 @@ TEST(Checkpoint, RestoredSimulationContinuesBitForBitOnAnyThreadCount) {
   EXPECT_FALSE(same_bytes(k.state.particles.position, a.particles().position));
 }
 
+// The same with the models that keep state beyond the particles (leap-frog's current
+// accelerations, an emitter's discs) and the adaptive step, which depends on the whole state.
+TEST(Checkpoint, RestoredModelsContinueBitForBit) {
+  const Case c = parse_case(
+      kSmall, "small",
+      {"particles.spacing=0.1", "particles.support_radius=0.3", "particles.radius=0.05",
+       R"(particles.blocks=[{"min": [0, 0, 0], "max": [2, 1, 1]}])", "fluid.equation_of_state=tait",
+       "fluid.pressure_force=symmetric", "fluid.viscosity_model=monaghan", "walls.particles=true",
+       "time.integrator=leapfrog", "time.adaptive=true", "time.dt=0.01",
+       R"(emitters=[{"position": [3, 3, 1], "direction": [0, -1, 0], "speed": 2, "radius": 0.25}])"});
+  Simulation a(c.scene, 1);
+  for (int k = 0; k < 20; ++k) a.step(0.01);
+  TempDir dir("ckpt_models");
+  Checkpoint k;
+  k.case_json = resolved_json(c);
+  k.state = a.save_state();
+  write_checkpoint(k, dir / "000000.ckpt");
+  for (int s = 0; s < 20; ++s) a.step(0.01);
+  ASSERT_GT(a.emitted_particles(), 0);
+  for (const int threads : {1, 2}) {
+    Simulation b(c.scene, threads);
+    b.restore_state(read_checkpoint(dir / "000000.ckpt").state);
+    for (int s = 0; s < 20; ++s) b.step(0.01);
+    EXPECT_EQ(b.time(), a.time()) << threads << " thread(s)";
+    EXPECT_EQ(b.emitted_particles(), a.emitted_particles());
+    expect_same_particles(b.particles(), a.particles());
+  }
+}
+
 TEST(SimulationState, RestoreRefusesAStateThatDoesNotFit) {
   const Case c = parse_case(kSmall, "small");
   auto refused = [&](Simulation& sim, const SimulationState& s) -> std::string {
