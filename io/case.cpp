@@ -110,6 +110,8 @@ void describe(V& v, Case& c) {
   v.boolean("walls.density", s.wall_density, "count walls as fluid at rho0 in the density sum");
   v.boolean("walls.particles", s.wall_particles,
             "boundary particles on the walls (Akinci 2012); replaces walls.density");
+  v.number("walls.friction", s.wall_friction, "1", Range{0, 1},
+           "viscosity against boundary particles: 0 free slip, 1 no slip");
   v.emitters("emitters", s.emitters, "nozzles that add fluid");
   v.number("time.dt", s.time.dt, "s", open_lo(0, 1e3), "fixed time step");
   v.number("time.end", s.time.end, "s", Range{0, 1e7}, "simulated end time");

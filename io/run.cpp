@@ -539,15 +539,15 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
     return std::string(name) + " " + fixed(s, 2) + " s (" +
            fixed(100 * s / std::max(total, 1e-12), 0) + "%)";
   };
-  const double steps_here = double(rep.steps - steps_before);
-  log.line(
-      "done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
-      " frames in " + fixed(rep.wall_seconds, 2) + " s" +
-      (resume ? " (this resumed part: " + std::to_string(rep.steps - steps_before) + " steps)"
-              : std::string()) +
-      "; " +
-      fixed(steps_here * double(rep.particles) / std::max(p.total(), 1e-12) / o.threads / 1e6, 2) +
-      " M particle-steps/s per thread");
+  // Particle-steps, counted per step (emitters change the count as the run goes).
+  const double particle_steps = double(sim.model_stats().count(Model::FixedStep) +
+                                       sim.model_stats().count(Model::AdaptiveStep));
+  log.line("done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
+           " frames in " + fixed(rep.wall_seconds, 2) + " s" +
+           (resume ? " (this resumed part: " + std::to_string(rep.steps - steps_before) + " steps)"
+                   : std::string()) +
+           "; " + fixed(particle_steps / std::max(p.total(), 1e-12) / o.threads / 1e6, 2) +
+           " M particle-steps/s per thread");
   log.line("time per phase: " + part("neighbours", p.neighbours) + ", " +
            part("density", p.density) + ", " + part("forces", p.forces) + ", " +
            part("integration", p.integration) + ", " + part("output", rep.output_seconds) +

@@ -137,6 +137,9 @@ struct SceneDef {
   // Boundary particles on the walls (Akinci et al. 2012, solver/simulation.h): the walls push
   // back through pressure. Replaces wall_density (resolve() turns that off).
   bool wall_particles = false;
+  // How much of the fluid's viscosity acts between fluid and boundary particles (walls and
+  // obstacles at rest), 0..1: 0 lets the fluid slide freely, 1 is a no-slip wall.
+  float wall_friction = 0.0f;
   std::vector<ObstacleDef> obstacles;
   std::vector<EmitterDef> emitters;
   SurfaceTensionDef surface_tension;

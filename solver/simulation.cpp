@@ -218,18 +218,23 @@ void Simulation::add_boundary_density() {
   const float h2 = kernels_.h2, c = kernels_.poly6_constant();
   const Vec3* bx = bx_.data();
   const float* psi = bpsi_.data();
+  bnear2_.resize(std::size_t(n));
+  float* near = bnear2_.data();
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) if (n > 4096)
   for (long i = 0; i < n; ++i) {
     const Vec3 xi{px[i], py[i], pz[i]};
     uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
     const int runs = bgrid_.runs(xi, rb, re);
-    float sum = 0.0f;
+    float sum = 0.0f, nearest2 = h2;
     for (int r = 0; r < runs; ++r)
       for (uint32_t b = rb[r]; b < re[r]; ++b) {
-        const float d = h2 - length2(xi - bx[b]);
+        const float r2 = length2(xi - bx[b]);
+        const float d = h2 - r2;
+        nearest2 = std::min(nearest2, r2);
         if (d > 0.0f) sum += psi[b] * d * d * d;
       }
     rho[i] += c * sum;
+    near[i] = nearest2;
   }
   const double sec = seconds_since(t0);
   times_.density += sec;
@@ -405,8 +410,10 @@ void Simulation::add_boundary_forces() {
   const float* psi = bpsi_.data();
   const bool monaghan = monaghan_;
   const float *vx = vx_.data(), *vy = vy_.data(), *vz = vz_.data();
-  const float mu = scene_.fluid.viscosity;
-  const float alpha_c_l = scene_.fluid.artificial_viscosity * float(sound_speed_) * 0.5f * h;
+  const float friction = scene_.wall_friction;
+  const float mu = friction * scene_.fluid.viscosity;
+  const float alpha_c_l =
+      friction * scene_.fluid.artificial_viscosity * float(sound_speed_) * 0.5f * h;
   const float eps2 = 0.01f * 0.25f * h2;
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) if (n > 4096)
   for (long i = 0; i < n; ++i) {
@@ -427,6 +434,7 @@ void Simulation::add_boundary_forces() {
         if (r2 >= h2 || r2 <= tiny2) continue;
         const float rr = std::sqrt(r2), hr = h - rr;
         a += d * (psi[b] * qi * c3 * hr * hr / rr);
+        if (friction == 0.0f) continue;
         if (monaghan) {
           // Monaghan's Pi against a boundary at rest (v_b = 0), density mirrored.
           const float vdotx = dot(vi, d);
@@ -469,6 +477,11 @@ void Simulation::advance(double dt_d, int mode) {
       reach.push_back(b);
     }
   const std::size_t n_obstacles = mode == 2 ? 0 : obstacles.size();
+  // A surface point lies within 0.7 spacings of a sample (tests/solver/shapes_test.cpp), so a
+  // particle within its radius of the surface was within radius + 0.7 s + its move of a sample.
+  const float guard_base = scene_.particles.radius + 0.7f * scene_.particles.spacing;
+  const float* near2 = bnear2_.data();
+  const std::size_t n_near = bnear2_.size();
   const bool check = mode != 1;
   // The step check rides along: the lowest id with each kind of fault, the same on any
   // number of threads.
@@ -507,7 +520,11 @@ void Simulation::advance(double dt_d, int mode) {
       }
       // Obstacles: a particle closer than its radius goes back out along the normal, and its
       // inward normal velocity is reflected and damped like a wall's.
-      for (std::size_t o = 0; o < n_obstacles; ++o) {
+      // Only particles that were near a boundary sample can have reached a solid: the exact
+      // distance of a mesh costs microseconds, and most particles stay a spacing away.
+      const float reach_i = guard_base + std::sqrt(length2(vn)) * dt;
+      const bool near = std::size_t(i) >= n_near || near2[i] < reach_i * reach_i;
+      for (std::size_t o = 0; near && o < n_obstacles; ++o) {
         if (!reach[o].contains(xn)) continue;
         Vec3 normal;
         const float d = obstacles[o]->signed_distance(xn, &normal);
@@ -751,7 +768,7 @@ std::size_t Simulation::memory_bytes() const {
   b += p.size() * (sizeof(Vec3) + sizeof(float) + sizeof(int32_t));  // permute()'s scratch
   for (const auto* a : {&px_, &py_, &pz_, &vx_, &vy_, &vz_}) b += bytes(*a);
   b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_) + bytes(q_);
-  b += bytes(bx_) + bytes(bpsi_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
+  b += bytes(bx_) + bytes(bpsi_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
   for (const auto& l : nb_) b += bytes(l);
   return b + grid_.memory_bytes();
 }

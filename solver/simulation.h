@@ -215,6 +215,7 @@ class Simulation {
   // Boundary particles, in their grid's cell order.
   std::vector<Vec3> bx_;
   std::vector<float> bpsi_;
+  std::vector<float> bnear2_;  // per fluid particle: squared distance to its nearest sample (< h^2)
   UniformGrid bgrid_;
   std::vector<double> discs_;
   double emitted_ = 0;

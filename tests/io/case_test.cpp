@@ -423,7 +423,8 @@ TEST(Case, EveryShippedCaseLoads) {
     Case c;
     ASSERT_NO_THROW(c = load_case(entry.path())) << entry.path();
     EXPECT_EQ(c.source, entry.path());
-    EXPECT_GT(particle_count(c.scene), 0u);
+    // Fluid at the start, or a nozzle that brings it.
+    EXPECT_TRUE(particle_count(c.scene) > 0u || !c.scene.emitters.empty());
     EXPECT_GT(c.scene.fluid.particle_mass, 0.0f);
     // And each round-trips through its resolved form.
     expect_same_case(parse_case(resolved_json(c), "resolved"), c);

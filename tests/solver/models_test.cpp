@@ -179,6 +179,7 @@ TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
   sc.fluid.equation_of_state = "tait";
   sc.fluid.pressure_force = "symmetric";
   sc.wall_particles = true;
+  sc.wall_friction = 1;  // no-slip walls damp the sloshing
   sc.time.adaptive = true;
   sc.time.integrator = "leapfrog";
   sph::Simulation sim(sc, 2);
