@@ -129,6 +129,37 @@ std::vector<Cell> matrix() {
     m.push_back(bounded("stiffness_" + name, s, hi));
   }
 
+  // Tait's c0 (m/s), the same span of speeds of sound, with the symmetric pressure force and
+  // leap-frog it is validated with (tests/solver/models_test.cpp).
+  for (const auto& [name, c0, hi] :
+       std::vector<std::tuple<std::string, float, double>>{{"c0_0p1", 0.1f, kCollapsed},
+                                                           {"c0_1", 1.0f, kCollapsed},
+                                                           {"c0_20_water", 20.0f, kWater},
+                                                           {"c0_100", 100.0f, kWater},
+                                                           {"c0_1000", 1000.0f, kWater}}) {
+    SceneDef s = tank();
+    s.fluid.equation_of_state = "tait";
+    s.fluid.sound_speed = c0;
+    s.fluid.pressure_force = "symmetric";
+    s.time.integrator = "leapfrog";
+    m.push_back(bounded("tait_" + name, s, hi));
+  }
+  {
+    // Tait at 100 times its CFL step: refused at step 1 like Müller's law.
+    SceneDef s = tank();
+    s.fluid.equation_of_state = "tait";
+    s.fluid.sound_speed = 20.0f;
+    m.push_back(unstable("tait_dt_100x_cfl", s, DtOf::Cfl, 100.0, {Cause::DtAboveCfl}, {"CFL"}, 1));
+  }
+  {
+    // Adaptive stepping asked for 100 times the CFL step takes the stable one instead.
+    SceneDef s = tank();
+    s.fluid.equation_of_state = "tait";
+    s.fluid.sound_speed = 20.0f;
+    s.time.adaptive = true;
+    m.push_back(bounded("tait_adaptive_asked_100x_cfl", s, kWater, DtOf::Cfl, 100.0, 300));
+  }
+
   // ---- time step against the CFL limit 0.2 h / c = 2e-4 s of the tank.
   m.push_back(bounded("dt_0p01x_cfl", tank(), kWater, DtOf::Cfl, 0.01, 200));
   m.push_back(bounded("dt_0p1x_cfl", tank(), kWater, DtOf::Cfl, 0.1, 300));
@@ -281,7 +312,7 @@ TEST_P(Stability, BoundedOrStopsAtTheFirstBadStepNamingCauseAndLimit) {
   Simulation sim(s, 2);
   sim.evaluate();
   const StepLimits at0 = sim.limits();
-  const double cfl = 0.2 * s.particles.support_radius / std::sqrt(double(s.fluid.stiffness));
+  const double cfl = 0.2 * s.particles.support_radius / sound_speed(s);
   const double dt = cell.dt_factor * (cell.dt_of == DtOf::Cfl ? cfl : at0.min());
   ASSERT_TRUE(std::isfinite(dt) && dt > 0) << "limits at t = 0: CFL " << at0.cfl << ", viscous "
                                            << at0.viscous << ", force " << at0.force;
@@ -292,8 +323,9 @@ TEST_P(Stability, BoundedOrStopsAtTheFirstBadStepNamingCauseAndLimit) {
 
   for (int k = 1; k <= cell.steps; ++k) {
     const std::vector<Vec3> before = by_id(sim.particles().position, sim.particles());
+    double taken = dt;  // adaptive stepping may take less
     try {
-      sim.step(dt);
+      taken = sim.step(dt);
     } catch (const UnstableError& e) {
       ASSERT_FALSE(cell.bounded) << "step " << k << " of a cell expected bounded (dt = " << dt
                                  << " s, densities so far " << rho_min / s.fluid.rest_density
@@ -316,7 +348,7 @@ TEST_P(Stability, BoundedOrStopsAtTheFirstBadStepNamingCauseAndLimit) {
       EXPECT_LT(suggested, dt) << what;
       if (e.cause == Cause::DtAboveCfl) {
         // Refused before moving: c dt > h, and nothing moved.
-        EXPECT_GT(std::sqrt(double(s.fluid.stiffness)) * dt, double(s.particles.support_radius));
+        EXPECT_GT(sound_speed(s) * dt, double(s.particles.support_radius));
         EXPECT_EQ(by_id(sim.particles().position, sim.particles()), before)
             << "a refused step moved particles";
         EXPECT_EQ(sim.steps(), k - 1);
@@ -329,7 +361,7 @@ TEST_P(Stability, BoundedOrStopsAtTheFirstBadStepNamingCauseAndLimit) {
     }
     // The step passed: the state must be sane by the test's own check (else the solver's check
     // missed a bad step), and inside the walls.
-    ASSERT_EQ(first_bad(sim, dt), -1) << "step " << k << " passed the solver's check";
+    ASSERT_EQ(first_bad(sim, taken), -1) << "step " << k << " passed the solver's check";
     const Particles& p = sim.particles();
     for (std::size_t i = 0; i < p.size(); ++i) {
       ASSERT_TRUE(walls.contains(p.position[i])) << "step " << k << ": particle " << p.id[i];
