@@ -200,8 +200,21 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
   sim.step(std::min(s.time.dt, 1e-9));  // one tiny step: every buffer at its working size
   sim.evaluate();
   const std::size_t n = sim.particles().size();
-  std::cout << "\nparticles: " << n << " (mass " << s.fluid.particle_mass << " kg each, "
-            << s.fluid.particle_mass * double(n) << " kg in all)\n";
+  const std::size_t n0 = sph::io::particle_count(s);
+  std::cout << "\nparticles: " << n0 << " at t = 0 (mass " << s.fluid.particle_mass << " kg each, "
+            << s.fluid.particle_mass * double(n0) << " kg in all)\n";
+  for (std::size_t q = 0; q < s.emitters.size(); ++q) {
+    const sph::EmitterDef& e = s.emitters[q];
+    const double disc = double(sph::emitter_disc(e, s.particles.spacing).size());
+    const double sp = s.particles.spacing;
+    const double rate = e.rate > 0 ? e.rate : e.speed * disc * sp * sp;
+    const double until = std::min(e.stop, s.time.end);
+    std::cout << "emitters[" << q << "]: discs of " << disc << " particles, "
+              << rate / (sp * sp * sp) << " particles/s from t = " << e.start << " to " << until
+              << " s: about "
+              << std::llround(std::max(0.0, until - e.start) * rate / (sp * sp * sp))
+              << " particles\n";
+  }
   const double mib = double(sim.memory_bytes()) / (1024.0 * 1024.0);
   std::cout << "memory: solver state " << std::setprecision(4) << mib << " MiB ("
             << (n ? double(sim.memory_bytes()) / double(n) : 0.0) << " bytes/particle)\n";
@@ -209,23 +222,18 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
   std::cout << "frames: " << frames.size() << " to t = " << frames.back() << " s, about "
             << std::llround(s.time.end / s.time.dt) << " steps\n";
 
-  // Limits now (t = 0) and with the speed a fluid of this height reaches falling freely.
+  // Limits now (t = 0) and with the fastest speed the scene should reach: free fall over the
+  // fluid's height (and the initial and emitter speeds).
   sph::StepLimits now = sim.limits();
-  double lo = 0, hi = 0;
-  bool any = false;
-  for (const sph::Vec3& x : sim.particles().position) {
-    const float up = -sph::dot(x, s.gravity) / std::max(sph::length(s.gravity), 1e-30f);
-    lo = any ? std::min<double>(lo, up) : up;
-    hi = any ? std::max<double>(hi, up) : up;
-    any = true;
-  }
-  const double vfall = std::sqrt(2.0 * sph::length(s.gravity) * (hi - lo));
+  const double vfall = sph::expected_max_speed(s);
   const double cfl_fall = 0.2 * s.particles.support_radius / (now.sound_speed + vfall);
   std::cout << "\ntime-step limits (h = support radius " << s.particles.support_radius << " m):\n"
-            << "  speed of sound c = sqrt(k) = " << now.sound_speed << " m/s\n"
+            << "  speed of sound c = "
+            << (s.fluid.equation_of_state == "tait" ? "fluid.sound_speed" : "sqrt(k)") << " = "
+            << now.sound_speed << " m/s\n"
             << "  CFL      0.2 h / (c + v_max)      " << sec(now.cfl) << " at t = 0; "
-            << sec(cfl_fall) << " at the free-fall speed sqrt(2 g H) = " << vfall
-            << " m/s of the fluid's height\n"
+            << sec(cfl_fall) << " at the scene's top speed " << vfall
+            << " m/s (free fall over the fluid's height, initial and emitter speeds)\n"
             << "  viscous  0.03 h^2 rho0 / mu       " << sec(now.viscous) << "\n"
             << "  force    0.177 sqrt(h / a_max)    " << sec(now.force)
             << " (a_max = " << now.max_acceleration << " m/s^2 at t = 0)\n";
@@ -235,6 +243,12 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
     double v;
   } lims[] = {
       {"CFL (at the free-fall speed)", cfl_fall}, {"viscous", now.viscous}, {"force", now.force}};
+  if (s.time.adaptive) {
+    std::cout << "time.adaptive: each step takes " << s.time.safety
+              << " x the smallest limit, at most time.dt = " << dt << " s (now "
+              << std::min(dt, s.time.safety * now.min()) << " s)\n";
+    return kOk;
+  }
   bool warned = false;
   for (const L& l : lims)
     if (dt > l.v) {

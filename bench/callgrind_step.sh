@@ -3,10 +3,18 @@
 # does not move with the machine's load. This is the measurement behind the solver's neighbour
 # list, half-h cells and branch-free candidate loop (commit "Solver: neighbour list ..."):
 # density + forces went from 1.79e9 + 1.87e9 to 0.24e9 + 0.09e9 instructions for these 10 steps.
-# At commit "One VTK XML writer" it prints 3747 (density, of which ~265 the walls.density term
+# At commit "One VTK XML writer" (the seed's models) it printed 3747 (density, of which ~265 the walls.density term
 # and the first step's list growth) and 1087 (forces) per particle-step.
 #
+# With the case's validated models (Tait, symmetric pressure, leap-frog, wall particles) it printed
+# density 3474, boundary density 674, forces 1129, boundary forces 803, integration 146 per
+# particle-step (6263 in all); with the seed's models (the --set line below) 3738 + 1087 + 109 +
+# 24 + 10 = 4968, so the validated models cost 1.26x the seed's per particle-step.
+#
 #   bench/callgrind_step.sh [build/bin/sph [--set key=value ...]]
+#   bench/callgrind_step.sh build/bin/sph --set fluid.equation_of_state=muller \
+#     --set fluid.stiffness=400 --set fluid.pressure_force=average --set walls.particles=false \
+#     --set time.integrator=trapezoid
 set -euo pipefail
 cd "$(dirname "$0")/.."
 sph=${1:-build/bin/sph}

@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "io/case.h"
 #include "solver/simulation.h"
@@ -22,23 +23,32 @@ namespace {
 
 // The dam break with a column of n x 2n x n particles (2 n^3 in all); h, radius and dt scale
 // with the spacing so the physics per particle is the same at every size.
-sph::io::Case dam_break(int n) {
+// models: 1 = the case's own (Tait, symmetric pressure force, leap-frog, wall particles), 0 = the
+// seed's (Müller's law with k = 400, the average pressure force, the trapezoid update, the wall
+// density term), the figures the README quoted before the case moved to the validated models.
+sph::io::Case dam_break(int n, int models = 1) {
   const double a = 0.05715, s = a / n;
   auto num = [](double x) {
     char b[32];
     std::snprintf(b, sizeof b, "%.9g", x);
     return std::string(b);
   };
-  return sph::io::load_case(
-      std::string(SPH_SOURCE_DIR) + "/cases/dam_break.json",
-      {"particles.spacing=" + num(s), "particles.support_radius=" + num(2 * s),
-       "particles.radius=" + num(s / 2), "time.dt=" + num(0.00006 * 16.0 / n)});
+  std::vector<std::string> sets = {"particles.spacing=" + num(s),
+                                   "particles.support_radius=" + num(2 * s),
+                                   "particles.radius=" + num(s / 2),
+                                   "time.dt=" + num(0.00006 * 16.0 / n)};
+  if (models == 0)
+    for (const char* k : {"fluid.equation_of_state=muller", "fluid.stiffness=400",
+                          "fluid.pressure_force=average", "time.integrator=trapezoid",
+                          "walls.particles=false", "walls.density=true"})
+      sets.push_back(k);
+  return sph::io::load_case(std::string(SPH_SOURCE_DIR) + "/cases/dam_break.json", sets);
 }
 
 void BM_DamBreak(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
-  const sph::io::Case c = dam_break(n);
+  const sph::io::Case c = dam_break(n, static_cast<int>(state.range(2)));
   sph::Simulation sim(c.scene, threads);
   const double dt = c.scene.time.dt;
   const int warmup = n >= 60 ? 20 : 200;
@@ -55,8 +65,8 @@ void BM_DamBreak(benchmark::State& state) {
 }
 // n = 17, 37, 79: 9826, 101306 and 986078 particles.
 BENCHMARK(BM_DamBreak)
-    ->ArgsProduct({{17, 37, 79}, {1, 2}})
-    ->ArgNames({"n", "threads"})
+    ->ArgsProduct({{17, 37, 79}, {1, 2}, {0, 1}})
+    ->ArgNames({"n", "threads", "models"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
