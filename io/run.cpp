@@ -215,7 +215,7 @@ std::string changed_keys(const std::string& a, const std::string& b) {
 
 // A ParaView script for the whole output: `paraview --script=OUT/view.py`. Also runs under
 // pvpython, saving a picture of the last frame to $SPH_VIEW_SCREENSHOT when that is set.
-std::string view_script(bool surface) {
+std::string view_script(bool surface, bool obstacles) {
   std::string s = R"PY(# Opens this sph output in ParaView: paraview --script=view.py
 # (under pvpython, set SPH_VIEW_SCREENSHOT=file.png to save a picture of the last frame)
 import os
@@ -240,6 +240,17 @@ water.ColorArrayName = [None, ""]
 water.DiffuseColor = [0.25, 0.55, 0.95]
 water.Opacity = 0.6
 water.Specular = 0.4
+)PY";
+  if (obstacles)
+    s +=
+        R"PY(solids = XMLPolyDataReader(registrationName="obstacles", FileName=[os.path.join(here, "obstacles.vtp")])
+solid = Show(solids, view)
+solid.SetRepresentationType("Points")
+solid.ColorArrayName = [None, ""]
+solid.DiffuseColor = [0.75, 0.75, 0.75]
+solid.AmbientColor = [0.75, 0.75, 0.75]
+solid.PointSize = 1
+solid.Opacity = 0.35
 )PY";
   s += R"PY(scene = GetAnimationScene()
 scene.UpdateAnimationUsingDataTimeSteps()
@@ -365,7 +376,17 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
 
   if (!resume) {
     write_file_atomic(o.out / "case.json", resolved_json(c, provenance(o.version, c)));
-    write_file_atomic(o.out / "view.py", view_script(c.surface_enabled));
+    write_file_atomic(o.out / "view.py",
+                      view_script(c.surface_enabled, !c.scene.obstacles.empty()));
+    if (!c.scene.obstacles.empty()) {
+      // The obstacles as the solver sees them: their boundary particles, points on the surfaces.
+      Particles samples;
+      for (const ObstacleDef& ob : c.scene.obstacles)
+        if (ob.shape)
+          for (const Vec3& x : ob.shape->sample_surface(c.scene.particles.spacing))
+            samples.add(x, {});
+      write_particles(samples, o.out / "obstacles.vtp", ParticleFormat::Vtp, c.output.compress);
+    }
   }
   Log log(o.out / "log.txt", o.console, resume != nullptr);
   const bool vtu = c.output.format == "vtu";

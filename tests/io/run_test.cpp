@@ -10,6 +10,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <string>
@@ -105,8 +106,8 @@ TEST(Run, WritesTheOutputFolder) {
   const std::vector<double> times = frame_times(c.scene.time);
   ASSERT_EQ(times.size(), 7u);  // 0, 0.05, ..., 0.3
 
-  EXPECT_EQ(entries(out), (std::set<std::string>{"case.json", "checkpoints", "log.txt",
-                                                 "particles", "particles.pvd", "view.py"}));
+  EXPECT_EQ(entries(out), (std::set<std::string>{"case.json", "checkpoints", "log.txt", "particles",
+                                                 "particles.pvd", "view.py"}));
   // output.checkpoint_every = 10 by default: after frame 0, and after the last.
   EXPECT_EQ(entries(out / "checkpoints"), (std::set<std::string>{"000000.ckpt", "000006.ckpt"}));
   std::set<std::string> frames;
@@ -217,6 +218,45 @@ TEST(Run, AnOutputFolderThatCannotBeCreatedThrows) {
   const Case c = parse_case(kFreeFall, "free_fall.json");
   EXPECT_THROW(run(c, dir / "file" / "out", 1), IoError);
   EXPECT_EQ(entries(dir.path()), std::set<std::string>{"file"});
+}
+
+}  // namespace
+}  // namespace sph::io
+
+namespace sph::io {
+namespace {
+
+// A case with obstacles writes them once, as the solver sees them: OUT/obstacles.vtp holds the
+// boundary particles, every one on an obstacle's surface, and view.py shows them.
+TEST(Run, WritesTheObstaclesItsSolverUses) {
+  Case c = parse_case(kSmallSeed, "small_seed",
+                      {R"(obstacles=[{"type": "sphere", "centre": [3, 1, 1], "radius": 0.5},
+                                     {"type": "box", "min": [2, 0, 0], "max": [2.5, 0.5, 2]}])",
+                       "time.end=0.05"});
+  TempDir dir("run_obstacles");
+  RunOptions o;
+  o.out = dir / "out";
+  run_case(c, o);
+  const Particles p = read_particles(o.out / "obstacles.vtp");
+  std::size_t expected = 0;
+  for (const ObstacleDef& ob : c.scene.obstacles)
+    expected += ob.shape->sample_surface(c.scene.particles.spacing).size();
+  ASSERT_EQ(p.size(), expected);
+  for (const Vec3& x : p.position) {
+    float d = 1e30f;
+    for (const ObstacleDef& ob : c.scene.obstacles)
+      d = std::min(d, std::abs(ob.shape->signed_distance(x, nullptr)));
+    ASSERT_LT(d, 1e-5f);
+  }
+  std::ifstream view(o.out / "view.py");
+  std::stringstream text;
+  text << view.rdbuf();
+  EXPECT_NE(text.str().find("obstacles.vtp"), std::string::npos);
+  // And none without obstacles.
+  TempDir plain("run_no_obstacles");
+  o.out = plain / "out";
+  run_case(parse_case(kSmallSeed, "small_seed", {"time.end=0.05"}), o);
+  EXPECT_FALSE(fs::exists(o.out / "obstacles.vtp"));
 }
 
 }  // namespace
