@@ -262,4 +262,79 @@ TEST(Models, AdaptiveStepStaysWithinTheLimits) {
   EXPECT_DOUBLE_EQ(sim.next_step(0.5 * lim), 0.5 * lim);
 }
 
+// Surface tension pulls a cube of fluid in zero gravity towards a ball: its corners come in
+// (Müller 2003's colour-field force; at t = 0 the corner particle's acceleration points at the
+// centre), which they do not without it. sigma = 2 N/m makes the capillary oscillation fast
+// (period ~0.14 s for this 2 cm cube), so the first inward swing takes a few hundred steps.
+TEST(Models, SurfaceTensionRoundsACubeInZeroGravity) {
+  auto closest_corner = [](bool tension) {
+    sph::SceneDef sc = tank(0.1f, 0.1f, 0.005f);
+    sc.domain = {{0, 0, 0}, {0.1f, 0.1f, 0.1f}};
+    sc.particles.blocks = {{{0.03f, 0.03f, 0.03f}, {0.07f, 0.07f, 0.07f}}};
+    sc.gravity = {0, 0, 0};
+    sc.fluid.equation_of_state = "tait";
+    sc.fluid.sound_speed = 5;
+    sc.fluid.viscosity = 0.5f;
+    sc.time.integrator = "leapfrog";
+    sc.surface_tension.enabled = tension;
+    sc.surface_tension.coefficient = 2.0f;
+    sph::Simulation sim(sc, 2);
+    // The smallest, over time, of the farthest particle's distance from the centre (sqrt(3) x
+    // half the side at t = 0, the cube's corners), relative to t = 0.
+    auto farthest = [&] {
+      double far = 0;
+      for (const sph::Vec3& x : sim.particles().position)
+        far = std::max(far, double(sph::length(x - sph::Vec3{0.05f, 0.05f, 0.05f})));
+      return far;
+    };
+    const double f0 = farthest();
+    double lowest = f0;
+    while (sim.time() < 0.05 - 1e-9) {
+      sim.step(1e-4);
+      lowest = std::min(lowest, farthest());
+    }
+    EXPECT_EQ(sim.model_stats().count(Model::SurfaceTension) > 0, tension);
+    return lowest / f0;
+  };
+  const double with = closest_corner(true), without = closest_corner(false);
+  std::printf(
+      "farthest particle's distance, lowest over 0.05 s relative to t = 0: %.3f with "
+      "surface tension, %.3f without\n",
+      with, without);
+  EXPECT_LT(with, 0.95);
+  EXPECT_GT(without, 0.99);
+}
+
+// A block falling onto a sphere obstacle flows around it: no particle ever gets inside the
+// sphere, and the fluid is deflected sideways.
+TEST(Models, FluidFlowsAroundASphereObstacle) {
+  sph::SceneDef sc = tank(0.2f, 0.03f, 0.005f);
+  sc.domain = {{0, 0, 0}, {0.2f, 0.3f, 0.1f}};
+  sc.particles.blocks = {{{0.07f, 0.15f, 0.03f}, {0.13f, 0.2f, 0.07f}}};
+  sc.fluid.equation_of_state = "tait";
+  sc.time.integrator = "leapfrog";
+  sc.time.adaptive = true;
+  sph::ObstacleDef ob;
+  ob.type = "sphere";
+  ob.centre = {0.1f, 0.08f, 0.05f};
+  ob.radius = 0.03f;
+  ob.shape = sph::make_sphere(ob.centre, ob.radius);
+  sc.obstacles = {ob};
+  sph::Simulation sim(sc, 2);
+  ASSERT_FALSE(sim.boundary_positions().empty());
+  double deepest = 1e30, spread = 0;
+  while (sim.time() < 0.25) {
+    sim.step(1e-3);
+    for (const sph::Vec3& x : sim.particles().position) {
+      deepest = std::min(deepest, double(ob.shape->signed_distance(x, nullptr)));
+      spread = std::max(spread, double(std::abs(x.x - 0.1f)));
+    }
+  }
+  std::printf("closest approach to the sphere %.5f m (radius %.4f m), widest |x - 0.1| %.3f m\n",
+              deepest, sc.particles.radius, spread);
+  EXPECT_GE(deepest, 0.0);
+  EXPECT_GT(spread, 0.05);  // the block was 0.06 m wide: it spread beyond its own half-width
+  EXPECT_GT(sim.model_stats().count(Model::ObstacleGuard), 0);
+}
+
 }  // namespace
