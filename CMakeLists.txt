@@ -5,6 +5,7 @@ project(sph VERSION 0.1.0 LANGUAGES CXX)
 option(SPH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPH_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(SPH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPH_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang; implies the sanitizers)" OFF)
 set(SPH_ARCH "x86-64-v3" CACHE STRING "-march for the solver's hot loops (x86-64-v3: AVX2 and FMA)")
 
 set(CMAKE_CXX_STANDARD 20)
@@ -23,10 +24,20 @@ find_package(CLI11 REQUIRED)
 
 add_library(sph_warnings INTERFACE)
 target_compile_options(sph_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                       -Wno-sign-conversion -Wno-restrict)  # GCC 12 false positives in <string>
-if(SPH_SANITIZE)
-  target_compile_options(sph_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(sph_warnings INTERFACE -fsanitize=address,undefined)
+                       -Wno-sign-conversion
+                       $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)  # GCC 12 false positives in <string>
+# Undefined behaviour stops the program (no recovery), so a sanitizer report fails the test.
+if(SPH_SANITIZE OR SPH_FUZZ)
+  target_compile_options(sph_warnings INTERFACE -fsanitize=address,undefined
+                         -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(sph_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+if(SPH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SPH_FUZZ needs clang (libFuzzer): use the fuzz preset")
+  endif()
+  # Every library gets libFuzzer's coverage counters; only the targets link its main().
+  target_compile_options(sph_warnings INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 add_subdirectory(solver)
@@ -40,6 +51,9 @@ if(SPH_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(SPH_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(SPH_BUILD_BENCH)
   find_package(benchmark REQUIRED)

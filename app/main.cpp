@@ -1,6 +1,7 @@
 // The sph command line: parses arguments and calls the libraries. Exit statuses:
 // 0 success, 1 `sph check` found a frame that is not closed and manifold, 2 bad input (case file,
-// --set, arguments), 3 the run went unstable, 4 a file could not be written or read mid-run, 130
+// --set, arguments, an input file that is missing, truncated or corrupt, an output folder that
+// cannot be used), 3 the run went unstable, 4 a file could not be written mid-run, 130
 // stopped by SIGINT or SIGTERM (every frame written before is whole and listed).
 #include <omp.h>
 #include <sys/auxv.h>
@@ -280,6 +281,9 @@ int main(int argc, char** argv) {
   } catch (const sph::io::Interrupted& e) {
     std::cerr << "interrupted: " << e.what() << "\n";
     return kInterrupted;
+  } catch (const sph::io::BadFileError& e) {  // an input file or folder: bad input
+    std::cerr << "error: " << e.what() << "\n";
+    return kBadInput;
   } catch (const sph::io::IoError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kIoError;

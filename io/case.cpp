@@ -44,7 +44,7 @@ Range open_lo(double lo, double hi) {
 }
 
 std::string show(const json& j) {
-  std::string s = j.dump();
+  std::string s = j.dump(-1, ' ', false, json::error_handler_t::replace);
   return s.size() > 60 ? s.substr(0, 57) + "..." : s;
 }
 
@@ -386,7 +386,14 @@ void apply_override(json& root, const std::string& assignment, const std::string
   const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
   const auto keys = known_keys();
   json value = json::parse(text, nullptr, false);
-  if (value.is_discarded()) value = text;  // a bare word is a string: --set output.format=vtu
+  if (value.is_discarded()) {
+    value = text;  // a bare word is a string: --set output.format=vtu
+    try {
+      (void)value.dump();  // JSON text must be UTF-8 (a file's is checked by the parser)
+    } catch (const json::type_error&) {
+      throw CaseError("--set " + assignment + ": the value is not valid UTF-8 text");
+    }
+  }
   const bool whole_section = key == "surface" && value.is_object();  // --set surface={}
   if (!whole_section && std::find(keys.begin(), keys.end(), key) == keys.end()) {
     if (is_prefix_of_known(key))
@@ -587,6 +594,23 @@ Case parse_case(const std::string& text, const std::string& source,
     const std::size_t p = why.find("syntax error");
     throw CaseError(source + ":" + std::to_string(line) + ":" + std::to_string(col) +
                     ": malformed JSON: " + (p == std::string::npos ? why : why.substr(p)));
+  } catch (const json::out_of_range& e) {
+    // A number beyond double's range ("1e999"): nlohmann's message names the text but not
+    // where it is, so find it.
+    std::string why = e.what();
+    const std::size_t p = why.find("] ");
+    if (p != std::string::npos) why = why.substr(p + 2);
+    const std::size_t q = why.find('\''), r = why.rfind('\'');
+    std::string where;
+    if (q != std::string::npos && r > q) {
+      const std::size_t at = text.find(why.substr(q + 1, r - q - 1));
+      if (at != std::string::npos) {
+        const auto [line, col] = line_column(text, at + 1);
+        where = ":" + std::to_string(line) + ":" + std::to_string(col);
+      }
+    }
+    throw CaseError(source + where + ": malformed JSON: " + why +
+                    " (numbers must fit a double, |x| < 1.8e308)");
   }
   if (!root.is_object())
     throw CaseError(source + ": a case file must be a JSON object {...}, got " + type_name(root));

@@ -149,24 +149,24 @@ void write_mesh(const SurfaceMesh& mesh, const fs::path& file, bool compress) {
 
 SurfaceMesh read_mesh(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw IoError(file.string() + ": no such surface file");
+  if (!fs::is_regular_file(file, ec)) throw BadFileError(file.string() + ": no such surface file");
   const std::string ext = file.extension().string();
   vtkSmartPointer<vtkPointSet> data;
   vtkCellArray* cells = nullptr;
   auto read = [&](auto* r, const char* what) {
     if (!r->CanReadFile(file.c_str()))
-      throw IoError(file.string() + ": not a VTK XML " + what + " file");
+      throw BadFileError(file.string() + ": not a VTK XML " + what + " file");
     r->SetFileName(file.c_str());
     r->Update();
     if (r->GetErrorCode() != vtkErrorCode::NoError)
-      throw IoError(file.string() + ": VTK could not read it (truncated?)");
+      throw BadFileError(file.string() + ": VTK could not read it (truncated?)");
   };
   if (ext == ".vtp") {
     vtkNew<vtkXMLPolyDataReader> r;
     read(r.Get(), "PolyData");
     vtkPolyData* poly = r->GetOutput();
     if (poly->GetNumberOfVerts() + poly->GetNumberOfLines() + poly->GetNumberOfStrips() > 0)
-      throw IoError(file.string() + ": holds cells other than polygons: not a surface");
+      throw BadFileError(file.string() + ": holds cells other than polygons: not a surface");
     data = poly;
     cells = poly->GetPolys();
   } else if (ext == ".vtu") {
@@ -175,18 +175,18 @@ SurfaceMesh read_mesh(const fs::path& file) {
     vtkUnstructuredGrid* grid = r->GetOutput();
     for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c)
       if (grid->GetCellType(c) != VTK_TRIANGLE)
-        throw IoError(file.string() + ": cell " + std::to_string(c) + " is not a triangle");
+        throw BadFileError(file.string() + ": cell " + std::to_string(c) + " is not a triangle");
     data = grid;
     cells = grid->GetCells();
   } else {
-    throw IoError(file.string() + ": unknown surface file type '" + ext +
-                  "': readable are .vtp, .vtu");
+    throw BadFileError(file.string() + ": unknown surface file type '" + ext +
+                       "': readable are .vtp, .vtu");
   }
 
   SurfaceMesh m;
   const vtkIdType n = data->GetNumberOfPoints();
   if (n > std::numeric_limits<int32_t>::max())
-    throw IoError(file.string() + ": more than 2^31 vertices");
+    throw BadFileError(file.string() + ": more than 2^31 vertices");
   m.vertices.resize(std::size_t(n));
   for (vtkIdType i = 0; i < n; ++i) {
     double x[3];
@@ -200,8 +200,12 @@ SurfaceMesh read_mesh(const fs::path& file) {
       const vtkIdType* p;
       it->GetCurrentCell(k, p);
       if (k != 3)
-        throw IoError(file.string() + ": cell " + std::to_string(it->GetCurrentCellId()) + " has " +
-                      std::to_string(k) + " points, not 3");
+        throw BadFileError(file.string() + ": cell " + std::to_string(it->GetCurrentCellId()) +
+                           " has " + std::to_string(k) + " points, not 3");
+      for (int v = 0; v < 3; ++v)
+        if (p[v] < 0 || p[v] >= n)
+          throw BadFileError(file.string() + ": cell " + std::to_string(it->GetCurrentCellId()) +
+                             " names point " + std::to_string(p[v]) + " of " + std::to_string(n));
       m.triangles.push_back({int32_t(p[0]), int32_t(p[1]), int32_t(p[2])});
     }
   }

@@ -18,7 +18,8 @@ namespace sph::io {
 void write_mesh(const SurfaceMesh& mesh, const std::filesystem::path& file, bool compress = true);
 
 // Reads a .vtp or .vtu written by write_mesh (or any whose cells are all triangles; normals are
-// recomputed when the file has no "Normals" array). Throws IoError.
+// recomputed when the file has no "Normals" array). Throws BadFileError when the file is
+// missing, unreadable or not a triangle mesh (a cell naming a point it does not have).
 SurfaceMesh read_mesh(const std::filesystem::path& file);
 
 }  // namespace sph::io

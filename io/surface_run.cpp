@@ -1,7 +1,10 @@
 #include "io/surface_run.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -85,8 +88,8 @@ struct Inputs {
 Inputs read_inputs(const fs::path& out) {
   std::error_code ec;
   if (!fs::is_regular_file(out / "case.json", ec))
-    throw IoError((out / "case.json").string() + ": no such file (is " + out.string() +
-                  " the output folder of `sph run`?)");
+    throw BadFileError((out / "case.json").string() + ": no such file (is " + out.string() +
+                       " the output folder of `sph run`?)");
   return {load_case(out / "case.json"), read_pvd(out / "particles.pvd")};
 }
 
@@ -106,8 +109,8 @@ Case surface_settings(const fs::path& out, const std::vector<std::string>& overr
   require_surface_keys(overrides);
   std::error_code ec;
   if (!fs::is_regular_file(out / "case.json", ec))
-    throw IoError((out / "case.json").string() + ": no such file (is " + out.string() +
-                  " the output folder of `sph run`?)");
+    throw BadFileError((out / "case.json").string() + ": no such file (is " + out.string() +
+                       " the output folder of `sph run`?)");
   return load_case(out / "case.json", overrides);
 }
 
@@ -122,26 +125,27 @@ std::string write_surface_frame(const SurfaceMesh& mesh, const fs::path& out, st
 
 std::vector<PvdEntry> read_pvd(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw IoError(file.string() + ": cannot open the collection (does it exist?)");
+  if (!in) throw BadFileError(file.string() + ": cannot open the collection (does it exist?)");
   std::ostringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();
   if (text.find("<Collection") == std::string::npos)
-    throw IoError(file.string() + ": not a ParaView collection (no <Collection> element)");
+    throw BadFileError(file.string() + ": not a ParaView collection (no <Collection> element)");
   std::vector<PvdEntry> entries;
   for (std::size_t at = text.find("<DataSet"); at != std::string::npos;
        at = text.find("<DataSet", at + 1)) {
     const std::size_t end = text.find('>', at);
-    if (end == std::string::npos) throw IoError(file.string() + ": truncated DataSet element");
+    if (end == std::string::npos) throw BadFileError(file.string() + ": truncated DataSet element");
     auto attr = attributes(text.substr(at + 8, end - at - 8));
     const std::string where = file.string() + ": DataSet " + std::to_string(entries.size());
     PvdEntry e;
     const std::string& t = attr["timestep"];
     const auto r = std::from_chars(t.data(), t.data() + t.size(), e.time);
-    if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size())
-      throw IoError(where + " has no valid timestep (\"" + t + "\")");
+    // from_chars also reads "nan" and "inf", which are no time of a frame.
+    if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size() || !std::isfinite(e.time))
+      throw BadFileError(where + " has no valid timestep (\"" + t + "\")");
     e.file = attr["file"];
-    if (e.file.empty()) throw IoError(where + " has no file");
+    if (e.file.empty()) throw BadFileError(where + " has no file");
     entries.push_back(e);
   }
   return entries;
@@ -177,8 +181,25 @@ SurfaceRunReport surface_series(const fs::path& out, const SurfaceDef& def, int 
                     "\": use \"none\", \"ply\" or \"obj\"");
   const Inputs in = read_inputs(out);
   const SceneDef& scene = in.c.scene;
-
+  // Every frame's file is there and whole, and OUT takes the surfaces, before anything is
+  // written: a bad series is bad input and leaves OUT as it was.
+  for (std::size_t k = 0; k < in.frames.size(); ++k) {
+    try {
+      check_particle_file(out / in.frames[k].file);
+    } catch (const BadFileError& e) {
+      throw BadFileError((out / "particles.pvd").string() + ": frame " + std::to_string(k) +
+                         " (t = " + time_text(in.frames[k].time) + " s): " + e.what());
+    }
+  }
   std::error_code ec;
+  if (fs::exists(out / "surface", ec) && !fs::is_directory(out / "surface", ec))
+    throw BadFileError((out / "surface").string() +
+                       ": exists and is not a folder (the surfaces go there)");
+  for (const fs::path& folder : {out, out / "surface"})
+    if (fs::is_directory(folder, ec) && access(folder.c_str(), W_OK) != 0)
+      throw BadFileError(folder.string() + ": the folder is not writable (" + std::strerror(errno) +
+                         ")");
+
   fs::create_directories(out / "surface", ec);
   if (ec) throw IoError((out / "surface").string() + ": cannot create: " + ec.message());
   std::ofstream log_file(out / "log.txt", std::ios::app);
@@ -205,6 +226,8 @@ SurfaceRunReport surface_series(const fs::path& out, const SurfaceDef& def, int 
     } catch (const std::length_error& e) {
       throw CaseError(out.string() + ": frame " + std::to_string(k) + " (t = " + time_text(f.time) +
                       " s): " + e.what() + "; allowed: a larger surface.cell_size");
+    } catch (const std::invalid_argument& e) {  // the file's points: def was validated above
+      throw BadFileError((out / f.file).string() + ": " + e.what());
     }
     t0 = Clock::now();
     pvd.add(f.time, write_surface_frame(mesh, out, k, output));

@@ -26,7 +26,8 @@ struct PvdEntry {
   double time = 0;  // s
   std::string file;
 };
-// The DataSet entries in file order. Throws IoError when missing or malformed.
+// The DataSet entries in file order, each with a finite time and a file. Throws BadFileError
+// when the collection is missing or malformed.
 std::vector<PvdEntry> read_pvd(const std::filesystem::path& file);
 
 // V_j for the field, m^3: m / rho0 for every particle (def.volume "rest"), or m / rho_j with
@@ -47,15 +48,18 @@ struct SurfaceRunReport {
 
 // Surfaces every frame of OUT/particles.pvd into OUT/surface/ and OUT/surface.pvd (rewritten
 // after each frame, so an interrupted run leaves a readable series). Nothing is written before
-// the inputs and def are checked. log: progress lines (also appended to OUT/log.txt); may be
-// null. Throws CaseError (bad def, bad case.json, a grid too large for cell_size) and IoError.
+// the inputs and def are checked: def, case.json, particles.pvd, every frame's file present and
+// whole (check_particle_file), OUT and OUT/surface writable folders. log: progress lines (also
+// appended to OUT/log.txt); may be null. Throws CaseError (bad def, bad case.json, a grid too
+// large for cell_size), BadFileError (a bad input file or folder; also a frame found corrupt when
+// it is read, after the frames before it are written and listed) and IoError (a failed write).
 SurfaceRunReport surface_series(const std::filesystem::path& out, const SurfaceDef& def,
                                 int threads, std::ostream* log,
                                 const SurfaceOutputDef& output = {});
 
 // The surface settings for `sph surface OUT --set surface.key=value...`: those of OUT/case.json
 // (the defaults where it has no surface block) with the overrides applied. Throws CaseError
-// (also for an override outside surface.*) and IoError when OUT/case.json is missing.
+// (also for an override outside surface.*) and BadFileError when OUT/case.json is missing.
 Case surface_settings(const std::filesystem::path& out, const std::vector<std::string>& overrides);
 
 // Writes frame k of a surface series: OUT/surface/NNNNNN.<format> (and the extra format), and
@@ -80,7 +84,8 @@ struct CheckReport {
 // Certifies every frame of OUT/surface.pvd against the particles' volume N m / rho0 of the
 // particle frame at the same time (when OUT/case.json and OUT/particles.pvd allow; otherwise
 // no volume error is given). Prints one line per frame and a summary to console, writes
-// OUT/check.csv. Throws IoError when there is no readable surface series.
+// OUT/check.csv. Throws BadFileError when there is no readable surface series, IoError when
+// check.csv cannot be written.
 CheckReport check_series(const std::filesystem::path& out, std::ostream& console);
 
 }  // namespace sph::io

@@ -23,11 +23,13 @@
 #include <vtkXMLUnstructuredGridWriter.h>
 
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "io/vtk_xml.h"
@@ -142,10 +144,31 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
   write_xml_atomic(data, file, compress, "particle file");
 }
 
+namespace {
+// VTK's XML readers and writers report a truncated or garbled file, or a failed write, through
+// their error events, not always through GetErrorCode(): listen for them (this also keeps VTK
+// from printing to stderr; the IoError says it once).
+class ErrorFlag : public vtkCommand {
+ public:
+  static ErrorFlag* New() { return new ErrorFlag; }
+  void Execute(vtkObject*, unsigned long, void* data) override {
+    if (!failed && data) message = static_cast<const char*>(data);
+    failed = true;
+  }
+  bool failed = false;
+  std::string message;
+};
+}  // namespace
+
 void write_xml_atomic(vtkPointSet* data, const fs::path& file, bool compress,
                       const std::string& what) {
   const fs::path tmp = temporary_for(file);
+  unsigned long code = vtkErrorCode::NoError;
+  int err = 0;
   auto configure = [&](auto* w) {
+    vtkNew<ErrorFlag> errors;
+    w->AddObserver(vtkCommand::ErrorEvent, errors);
+    w->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, errors);
     w->SetFileName(tmp.c_str());
     w->SetInputData(data);
     w->SetDataModeToAppended();
@@ -156,7 +179,11 @@ void write_xml_atomic(vtkPointSet* data, const fs::path& file, bool compress,
       w->SetCompressorTypeToZLib();
     else
       w->SetCompressorTypeToNone();
-    return w->Write() == 1 && w->GetErrorCode() == vtkErrorCode::NoError;
+    errno = 0;
+    const bool written = w->Write() == 1;
+    err = errno;  // what the failing write left: VTK's error code does not always say
+    code = w->GetErrorCode();
+    return written && code == vtkErrorCode::NoError && !errors->failed;
   };
   bool ok;
   if (data->IsA("vtkPolyData")) {
@@ -169,26 +196,19 @@ void write_xml_atomic(vtkPointSet* data, const fs::path& file, bool compress,
   if (!ok) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw IoError(file.string() + ": VTK could not write the " + what +
-                  " (disk full or folder not writable?)");
+    const bool full = code == vtkErrorCode::OutOfDiskSpaceError || err == ENOSPC || err == EDQUOT;
+    const std::string why =
+        full       ? "the disk is full (" + std::string(std::strerror(err ? err : ENOSPC)) + ")"
+        : err != 0 ? std::string(std::strerror(err))
+        : code == vtkErrorCode::CannotOpenFileError
+            ? "cannot create the file (folder missing or not writable?)"
+            : "disk full or folder not writable?";
+    throw IoError(file.string() + ": could not write the " + what + ": " + why);
   }
   commit_file(tmp, file);
 }
 
 namespace {
-// VTK's XML readers report a truncated or garbled file through their error events, not always
-// through GetErrorCode(): listen for them (this also keeps VTK from printing to stderr).
-class ErrorFlag : public vtkCommand {
- public:
-  static ErrorFlag* New() { return new ErrorFlag; }
-  void Execute(vtkObject*, unsigned long, void* data) override {
-    if (!failed && data) message = static_cast<const char*>(data);
-    failed = true;
-  }
-  bool failed = false;
-  std::string message;
-};
-
 // A VTK XML file ends with its closing tag; one cut short anywhere (even inside the XML header,
 // where VTK's readers quietly return an empty data set) does not.
 bool ends_with_closing_tag(const fs::path& file) {
@@ -203,17 +223,123 @@ bool ends_with_closing_tag(const fs::path& file) {
 }
 
 template <class Reader>
-vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
+void check_xml(const fs::path& file, const char* kind) {
   vtkNew<Reader> r;
   if (!r->CanReadFile(file.c_str()))
-    throw IoError(file.string() + ": not a VTK XML " + kind + " file");
+    throw BadFileError(file.string() + ": not a VTK XML " + kind + " file");
   if (!ends_with_closing_tag(file))
-    throw IoError(file.string() + ": the " + kind + " file is truncated (no closing </VTKFile>)");
+    throw BadFileError(file.string() + ": the " + kind +
+                       " file is truncated (no closing </VTKFile>)");
+}
+
+// The value of attribute name in the tag text, or "" (no entity decoding: numbers and names).
+std::string attribute(const std::string& tag, const std::string& name) {
+  for (std::size_t at = tag.find(name + "=\""); at != std::string::npos;
+       at = tag.find(name + "=\"", at + 1)) {
+    if (at > 0 && !std::isspace(static_cast<unsigned char>(tag[at - 1]))) continue;
+    const std::size_t b = at + name.size() + 2, e = tag.find('"', b);
+    return e == std::string::npos ? "" : tag.substr(b, e - b);
+  }
+  return "";
+}
+
+// VTK's XML readers allocate what a file's headers claim (point and cell counts, compressed
+// block sizes) before reading the data, so a corrupt header asks for terabytes and the process
+// dies of it. Check every claim against what the file's size allows first. Covers raw appended
+// data (what write_xml_atomic writes) and counts in general; base64 data is left to VTK, and
+// read_xml turns an allocation that fails there into a BadFileError.
+void check_claims(const fs::path& file) {
+  const auto fail = [&](const std::string& what) {
+    throw BadFileError(file.string() + ": " + what + " (corrupt?)");
+  };
+  std::ifstream in(file, std::ios::binary);
+  const uint64_t size = fs::file_size(file);
+  // The XML part: everything before the appended data (which starts with '_'), at most 1 MiB
+  // (an ASCII file's counts come first).
+  std::string xml(static_cast<std::size_t>(std::min<uint64_t>(size, 1 << 20)), '\0');
+  in.read(xml.data(), static_cast<std::streamsize>(xml.size()));
+  const std::size_t appended = xml.find("<AppendedData");
+  const std::size_t underscore = appended == std::string::npos ? appended : xml.find('_', appended);
+  if (underscore != std::string::npos) xml.resize(underscore);
+  const std::size_t root = xml.find("<VTKFile");
+  const std::string root_tag =
+      root == std::string::npos ? "" : xml.substr(root, xml.find('>', root) - root);
+  const std::string compressor = attribute(root_tag, "compressor");
+  // The most a compressor can shrink data by: zlib 1032:1, LZ4 255:1; LZMA, generously, 8192:1.
+  const uint64_t ratio = compressor.empty()                      ? 1
+                         : compressor == "vtkZLibDataCompressor" ? 1032
+                         : compressor == "vtkLZ4DataCompressor"  ? 255
+                         : compressor == "vtkLZMADataCompressor" ? 8192
+                                                                 : 0;
+  if (ratio == 0) fail("unknown compressor \"" + compressor + "\"");
+  const uint64_t room = ratio * size + 4096;  // bytes the file can hold once decompressed
+  for (const char* count : {"NumberOfPoints", "NumberOfCells", "NumberOfVerts", "NumberOfLines",
+                            "NumberOfStrips", "NumberOfPolys"})
+    for (std::size_t at = xml.find(count); at != std::string::npos; at = xml.find(count, at + 1)) {
+      const std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 64), count);
+      uint64_t n = 0;
+      const auto r = std::from_chars(v.data(), v.data() + v.size(), n);
+      // A point or a cell takes 4 bytes at least, decompressed.
+      if ((r.ec == std::errc() && n > room / 4) || r.ec == std::errc::result_out_of_range)
+        fail(std::string(count) + "=\"" + v + "\" cannot fit in " + std::to_string(size) +
+             " bytes");
+    }
+
+  if (underscore == std::string::npos || attribute(xml.substr(appended, 64), "encoding") != "raw")
+    return;
+  const uint64_t data = underscore + 1;
+  const int word = attribute(root_tag, "header_type") == "UInt64" ? 8 : 4;
+  auto read_word = [&](uint64_t pos) -> uint64_t {
+    if (pos + word > size) fail("an appended array's header runs past the end of the file");
+    unsigned char b[8] = {};
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(pos));
+    in.read(reinterpret_cast<char*>(b), word);
+    uint64_t v = 0;
+    for (int k = word - 1; k >= 0; --k) v = v << 8 | b[k];  // little endian, as VTK writes
+    return v;
+  };
+  for (std::size_t at = xml.find("offset=\""); at != std::string::npos;
+       at = xml.find("offset=\"", at + 1)) {
+    const std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 48), "offset");
+    uint64_t offset = 0;
+    const auto r = std::from_chars(v.data(), v.data() + v.size(), offset);
+    if (r.ec != std::errc() || offset > size - data) fail("offset=\"" + v + "\" is past the end");
+    const uint64_t pos = data + offset;
+    if (ratio == 1) {
+      if (read_word(pos) > size - pos)
+        fail("an appended array claims more bytes than the file has");
+      continue;
+    }
+    const uint64_t blocks = read_word(pos), block = read_word(pos + word),
+                   last = read_word(pos + 2 * word);
+    if (blocks > (size - pos) / word) fail("an appended array claims too many blocks");
+    uint64_t compressed = 0;
+    for (uint64_t k = 0; k < blocks; ++k) compressed += read_word(pos + (3 + k) * word);
+    if (compressed > size - pos) fail("an appended array claims more bytes than the file has");
+    // (An empty array has no blocks, whatever block size it names.)
+    if (blocks > 0 && (block > ratio * compressed + 4096 || last > block))
+      fail("an appended array's blocks claim more than its data can hold");
+  }
+}
+
+template <class Reader>
+vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
+  check_claims(file);  // (check_xml came first, in check_particle_file)
+  vtkNew<Reader> r;
   vtkNew<ErrorFlag> errors;
   r->AddObserver(vtkCommand::ErrorEvent, errors);
   r->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, errors);
   r->SetFileName(file.c_str());
-  r->Update();
+  try {
+    r->Update();
+  } catch (const std::bad_alloc&) {  // what a header claimed: see check_claims
+    throw BadFileError(file.string() + ": the " + std::string(kind) +
+                       " file claims more data than fits in memory (corrupt?)");
+  }
+  if (r->GetNumberOfPieces() < 1)
+    throw BadFileError(file.string() + ": the " + std::string(kind) +
+                       " file holds no Piece (no points)");
   vtkPointSet* out = r->GetOutput();
   const bool short_read = out && out->GetNumberOfPoints() != r->GetNumberOfPoints();
   if (errors->failed || r->GetErrorCode() != vtkErrorCode::NoError || !out || short_read) {
@@ -221,24 +347,33 @@ vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
     while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
     const std::size_t nl = why.rfind('\n');
     if (nl != std::string::npos) why = why.substr(nl + 1);
-    throw IoError(file.string() + ": VTK could not read the " + kind + " file (truncated or " +
-                  "corrupt?)" + (why.empty() ? "" : ": " + why));
+    throw BadFileError(file.string() + ": VTK could not read the " + kind +
+                       " file (truncated or corrupt?)" + (why.empty() ? "" : ": " + why));
   }
   return out;
 }
 }  // namespace
 
-Particles read_particles(const fs::path& file) {
+void check_particle_file(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw IoError(file.string() + ": no such particle file");
-  vtkSmartPointer<vtkPointSet> data;
+  if (!fs::is_regular_file(file, ec)) throw BadFileError(file.string() + ": no such particle file");
   const std::string ext = file.extension().string();
   if (ext == ".vtp")
-    data = read_xml<vtkXMLPolyDataReader>(file, "PolyData");
+    check_xml<vtkXMLPolyDataReader>(file, "PolyData");
   else if (ext == ".vtu")
-    data = read_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
+    check_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
   else
-    throw IoError(file.string() + ": unknown particle file type '" + ext + "': allowed .vtp, .vtu");
+    throw BadFileError(file.string() + ": unknown particle file type '" + ext +
+                       "': allowed .vtp, .vtu");
+}
+
+Particles read_particles(const fs::path& file) {
+  check_particle_file(file);
+  vtkSmartPointer<vtkPointSet> data;
+  if (file.extension() == ".vtp")
+    data = read_xml<vtkXMLPolyDataReader>(file, "PolyData");
+  else
+    data = read_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
   Particles p;
   const vtkIdType n = data->GetNumberOfPoints();
   for (vtkIdType i = 0; i < n; ++i) {
@@ -252,15 +387,29 @@ Particles read_particles(const fs::path& file) {
     if (!arr || !arr->GetName() || arr->GetNumberOfTuples() != n) continue;
     const std::string name = arr->GetName();
     const int c = arr->GetNumberOfComponents();
-    if (name == "velocity" && c == 3) {
+    const int expected = name == "velocity"                                        ? 3
+                         : name == "density" || name == "pressure" || name == "id" ? 1
+                                                                                   : c;
+    if (c != expected)
+      throw BadFileError(file.string() + ": point array " + name + " has " + std::to_string(c) +
+                         " components, not " + std::to_string(expected));
+    if (name == "velocity") {
       for (vtkIdType i = 0; i < n; ++i)
         for (int k = 0; k < 3; ++k) p.velocity[i][k] = float(arr->GetComponent(i, k));
-    } else if (name == "density" && c == 1) {
+    } else if (name == "density") {
       for (vtkIdType i = 0; i < n; ++i) p.density[i] = float(arr->GetComponent(i, 0));
-    } else if (name == "pressure" && c == 1) {
+    } else if (name == "pressure") {
       for (vtkIdType i = 0; i < n; ++i) p.pressure[i] = float(arr->GetComponent(i, 0));
-    } else if (name == "id" && c == 1) {
-      for (vtkIdType i = 0; i < n; ++i) p.id[i] = static_cast<int32_t>(arr->GetComponent(i, 0));
+    } else if (name == "id") {
+      for (vtkIdType i = 0; i < n; ++i) {
+        const double id = arr->GetComponent(i, 0);
+        // Converting a double outside int32 to int32 is undefined behaviour, not an error.
+        if (!(id >= std::numeric_limits<int32_t>::min() &&
+              id <= std::numeric_limits<int32_t>::max()))
+          throw BadFileError(file.string() + ": the id of point " + std::to_string(i) + " (" +
+                             std::to_string(id) + ") is not a 32-bit integer");
+        p.id[i] = static_cast<int32_t>(id);
+      }
     } else {
       std::vector<float>& f = p.add_field(name, c);
       for (vtkIdType i = 0; i < n; ++i)
@@ -273,14 +422,16 @@ Particles read_particles(const fs::path& file) {
 void write_file_atomic(const fs::path& file, const std::string& text) {
   const fs::path tmp = temporary_for(file);
   {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out << text;
-    out.flush();
+    out.close();  // flushes: a full disk shows here at the latest
     if (!out) {
-      out.close();
+      const int err = errno;  // what the failing write or open left (ENOSPC, EACCES, ...)
       std::error_code ec;
       fs::remove(tmp, ec);
-      throw IoError(file.string() + ": cannot write (disk full or folder not writable?)");
+      throw IoError(file.string() + ": cannot write: " +
+                    (err ? std::strerror(err) : "disk full or folder not writable?"));
     }
   }
   commit_file(tmp, file);

@@ -16,10 +16,18 @@
 
 namespace sph::io {
 
-// A file could not be written or read. app/ exits with status 4 (2 when it is bad user input).
+// A file could not be written (disk full, folder gone) or read. app/ exits with status 4.
 class IoError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+// An input file (or folder) that is missing, cut short, malformed or not usable as given: bad
+// input rather than a failure of the machine. app/ exits with status 2. The readers below
+// throw only this.
+class BadFileError : public IoError {
+ public:
+  using IoError::IoError;
 };
 
 enum class ParticleFormat { Vtp, Vtu };
@@ -33,8 +41,14 @@ void write_particles(const Particles& particles, const std::filesystem::path& fi
                      ParticleFormat format, bool compress);
 
 // Reads a .vtp or .vtu: points, and the arrays velocity, density, pressure, id where present
-// (other float arrays become registered fields). Throws IoError when the file cannot be read.
+// (other numeric arrays of one name each become registered fields). Throws BadFileError when
+// the file is missing, truncated or malformed, whatever its bytes.
 Particles read_particles(const std::filesystem::path& file);
+
+// The checks read_particles makes before parsing, cheap enough to run on every frame of a series
+// before any output is written: the file exists, is .vtp or .vtu, starts as a VTK XML file of
+// that type and ends with its closing tag. Throws BadFileError.
+void check_particle_file(const std::filesystem::path& file);
 
 // The hidden sibling of file that a writer fills first (unique to this process), and the rename
 // that puts it in place (removing the temporary and throwing IoError if that fails).

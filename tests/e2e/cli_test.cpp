@@ -331,7 +331,7 @@ TEST_F(Cli, CheckFailsWithStatus1OnAnOpenMesh) {
   const Result r = run(kSph + " check " + out.string());
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("OPEN"), std::string::npos) << r.out;
-  EXPECT_EQ(run(kSph + " check " + (dir_ / "nothing").string()).status, 4);
+  EXPECT_EQ(run(kSph + " check " + (dir_ / "nothing").string()).status, 2);  // no surface.pvd
 }
 
 // What ParaView itself reads: the project's own code plays no part in this check. Runs of

@@ -1,0 +1,212 @@
+// Inputs the fuzzers (tests/fuzz/) found to break a reader, or that reading the readers while
+// fuzzing them showed would, each now a clear error of the reader's own type. One test per
+// finding; the comment says what used to happen.
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "io/case.h"
+#include "io/surface_io.h"
+#include "io/surface_run.h"
+#include "io/vtk_io.h"
+#include "temp_dir.h"
+
+namespace sph::io {
+namespace {
+
+// The CaseError's message, or a failure naming what was thrown instead.
+std::string case_error(const std::string& text, const std::vector<std::string>& overrides) {
+  try {
+    parse_case(text, "fuzz.json", overrides);
+  } catch (const CaseError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "threw something other than CaseError: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "accepted";
+  return "";
+}
+
+TEST(FuzzRegressions, SetValueThatIsNotUtf8IsACaseError) {
+  // fuzz_case: a --set value taken as a bare string with a byte that is not UTF-8 made the
+  // message's JSON dump throw nlohmann's type_error (an uncaught exception: exit 4, no key).
+  std::string msg = case_error(R"({"time": {"dt": 0.01}})", {"time.end=0.5\"t.co\x94press"});
+  EXPECT_NE(msg.find("--set time.end="), std::string::npos) << msg;
+  // A string parameter would have kept it, and resolved_json() would have thrown instead.
+  msg = case_error("{}", {"name=run \xff"});
+  EXPECT_NE(msg.find("--set name="), std::string::npos) << msg;
+  EXPECT_NE(msg.find("not valid UTF-8"), std::string::npos) << msg;
+  // Valid UTF-8 stays a string, and resolves.
+  const Case c = parse_case("{}", "fuzz.json", {"name=Lauf \xc3\xa4"});
+  EXPECT_EQ(c.scene.name, "Lauf \xc3\xa4");
+  EXPECT_NE(resolved_json(c).find("Lauf"), std::string::npos);
+}
+
+TEST(FuzzRegressions, NumberBeyondDoubleIsACaseErrorWithItsPlace) {
+  // fuzz_case: "5e555,0," made nlohmann throw out_of_range (406), which parse_case did not catch
+  // (only parse_error): an uncaught exception instead of a message with line and column.
+  std::string msg = case_error("5e555,0,", {});
+  EXPECT_NE(msg.find("fuzz.json:1:1: malformed JSON"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("5e555"), std::string::npos) << msg;
+  msg = case_error("{\n  \"time\": {\"dt\": 1e999}\n}", {});
+  EXPECT_NE(msg.find("fuzz.json:2:18:"), std::string::npos) << msg;
+  // In a --set value it is no JSON number, so it is a string, and the type check says so.
+  msg = case_error("{}", {"time.dt=1e999"});
+  EXPECT_NE(msg.find("time.dt must be a number"), std::string::npos) << msg;
+}
+
+TEST(FuzzRegressions, PvdTimestepMustBeFinite) {
+  // fuzz_pvd's property: from_chars reads "nan" and "inf", which read_pvd passed on as frame times.
+  test::TempDir dir("pvd");
+  for (const char* t : {"nan", "inf", "-inf", "infinity"}) {
+    test::write_bytes(dir / "a.pvd", std::string("<VTKFile><Collection><DataSet timestep=\"") + t +
+                                         "\" file=\"a.vtp\"/></Collection></VTKFile>");
+    EXPECT_THROW(read_pvd(dir / "a.pvd"), BadFileError) << t;
+  }
+}
+
+// A VTK XML PolyData file with the given point data arrays (ASCII), n points.
+std::string ascii_vtp(int n, const std::string& point_data) {
+  std::string points;
+  for (int i = 0; i < 3 * n; ++i) points += std::to_string(i) + " ";
+  return "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\">\n<PolyData>\n"
+         "<Piece NumberOfPoints=\"" +
+         std::to_string(n) +
+         "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" "
+         "NumberOfPolys=\"0\">\n<PointData>" +
+         point_data +
+         "</PointData>\n<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+         "format=\"ascii\">" +
+         points + "</DataArray></Points>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+}
+
+TEST(FuzzRegressions, ParticleIdOutsideInt32IsABadFile) {
+  // Read review while fuzzing: an id array of doubles was cast to int32 unchecked, undefined
+  // behaviour for 1e300 or NaN (UBSan: float-cast-overflow).
+  test::TempDir dir("ids");
+  for (const char* id : {"1e300", "nan", "-3e9", "2147483648"}) {
+    test::write_bytes(dir / "p.vtp",
+                      ascii_vtp(2, std::string("<DataArray type=\"Float64\" Name=\"id\" "
+                                               "format=\"ascii\">0 ") +
+                                       id + "</DataArray>"));
+    try {
+      read_particles(dir / "p.vtp");
+      ADD_FAILURE() << id << " accepted";
+    } catch (const BadFileError& e) {
+      EXPECT_NE(std::string(e.what()).find("the id of point 1"), std::string::npos) << e.what();
+    }
+  }
+  test::write_bytes(dir / "p.vtp", ascii_vtp(2,
+                                             "<DataArray type=\"Float64\" Name=\"id\" "
+                                             "format=\"ascii\">1 -2147483648</DataArray>"));
+  const Particles p = read_particles(dir / "p.vtp");
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p.id[1], std::numeric_limits<int32_t>::min());
+}
+
+TEST(FuzzRegressions, KnownArrayWithOtherComponentsIsABadFile) {
+  // A "velocity" of 2 components became a second field named velocity beside the real one, so
+  // the file written back held two arrays of one name.
+  test::TempDir dir("components");
+  test::write_bytes(dir / "p.vtp", ascii_vtp(1,
+                                             "<DataArray type=\"Float32\" Name=\"velocity\" "
+                                             "NumberOfComponents=\"2\" format=\"ascii\">1 "
+                                             "2</DataArray>"));
+  try {
+    read_particles(dir / "p.vtp");
+    ADD_FAILURE() << "accepted";
+  } catch (const BadFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("velocity has 2 components, not 3"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(FuzzRegressions, MeshCellNamingAMissingPointIsABadFile) {
+  // Read review while fuzzing: read_mesh took triangle indices unchecked, so `sph check` indexed
+  // past the vertices of a file whose connectivity names points it does not have.
+  test::TempDir dir("mesh");
+  test::write_bytes(dir / "m.vtp",
+                    "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\">\n"
+                    "<PolyData>\n<Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\">\n<Points>"
+                    "<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">0 0 "
+                    "0 1 0 0 0 1 0</DataArray></Points>\n<Polys><DataArray type=\"Int32\" "
+                    "Name=\"connectivity\" format=\"ascii\">0 1 7</DataArray><DataArray "
+                    "type=\"Int32\" Name=\"offsets\" format=\"ascii\">3</DataArray></Polys>\n"
+                    "</Piece>\n</PolyData>\n</VTKFile>\n");
+  try {
+    read_mesh(dir / "m.vtp");
+    ADD_FAILURE() << "accepted";
+  } catch (const BadFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("names point 7 of 3"), std::string::npos) << e.what();
+  }
+}
+
+Particles some_particles(int n) {
+  Particles p;
+  for (int i = 0; i < n; ++i) p.add({0.1f * float(i), 0.2f, 0.3f}, {1, 2, 3});
+  return p;
+}
+
+// The error read_particles gives for file, or a failure when it gives none.
+std::string read_error(const std::filesystem::path& file) {
+  try {
+    read_particles(file);
+  } catch (const BadFileError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << file << " was read";
+  return "";
+}
+
+TEST(FuzzRegressions, HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
+  // fuzz_particles: a compressed block header claiming a block of 2^60 bytes made VTK's reader
+  // allocate it (AddressSanitizer: allocation-size-too-big; a plain build dies of bad_alloc
+  // inside VTK or takes all memory). Such claims are now checked against the file's size first.
+  test::TempDir dir("claims");
+  write_particles(some_particles(10), dir / "good.vtp", ParticleFormat::Vtp, true);
+  const std::string good = test::read_bytes(dir / "good.vtp");
+  const std::size_t data = good.find('_', good.find("<AppendedData")) + 1;
+  auto patched = [&](std::size_t at, uint64_t value) {
+    std::string b = good;
+    for (int k = 0; k < 8; ++k) b[at + k] = char(value >> (8 * k) & 0xff);  // UInt64 header
+    test::write_bytes(dir / "bad.vtp", b);
+    return dir / "bad.vtp";
+  };
+  // The first array's header: blocks, block size, last block's size, compressed sizes.
+  EXPECT_NE(read_error(patched(data + 24, uint64_t(1) << 60)).find("claims more bytes"),
+            std::string::npos);
+  EXPECT_NE(read_error(patched(data + 8, uint64_t(1) << 50)).find("blocks claim more"),
+            std::string::npos);
+  EXPECT_NE(read_error(patched(data, uint64_t(1) << 40)).find("too many blocks"),
+            std::string::npos);
+  // A point count far beyond what the bytes could decompress to (the header has room: VTK pads).
+  std::string b = good;
+  const std::size_t n = b.find("NumberOfPoints=\"10\"") + 16;
+  const std::size_t end = b.find_first_not_of(' ', n + 3);  // after the quote and the padding
+  ASSERT_GE(end - n, 15u);
+  std::string value = "99999999999999\"";
+  b.replace(n, end - n, value + std::string(end - n - value.size(), ' '));
+  test::write_bytes(dir / "bad.vtp", b);
+  EXPECT_NE(read_error(dir / "bad.vtp").find("NumberOfPoints=\"99999999999999"), std::string::npos);
+  // The unpatched file still reads.
+  EXPECT_EQ(read_particles(dir / "good.vtp").size(), 10u);
+}
+
+TEST(FuzzRegressions, EmptyFramesReadBack) {
+  // fuzz_particles' round trip: the first version of those checks rejected a file of zero points
+  // (its arrays have no blocks but still name a block size), which write_particles writes for a
+  // frame without fluid.
+  test::TempDir dir("empty");
+  for (const bool compress : {true, false})
+    for (const char* name : {"e.vtp", "e.vtu"}) {
+      write_particles(Particles{}, dir / name,
+                      name[3] == 'p' ? ParticleFormat::Vtp : ParticleFormat::Vtu, compress);
+      EXPECT_EQ(read_particles(dir / name).size(), 0u) << name << " compress " << compress;
+    }
+}
+
+}  // namespace
+}  // namespace sph::io
