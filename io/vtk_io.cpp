@@ -285,20 +285,46 @@ void check_claims(const fs::path& file) {
              " bytes");
     }
 
+  // A cell array's connectivity is as long as its last offset says: VTK allocates that much
+  // before reading it. Connectivity entries take a byte at least (ASCII "0 "), 4 in binary.
+  auto check_last_offset = [&](int64_t last, uint64_t bytes_per_entry) {
+    if (last < 0 || uint64_t(last) > room / bytes_per_entry)
+      fail("the cells' offsets end at " + std::to_string(last) +
+           ", more connectivity than fits in " + std::to_string(size) + " bytes");
+  };
+  for (std::size_t at = xml.find("Name=\"offsets\""); at != std::string::npos;
+       at = xml.find("Name=\"offsets\"", at + 1)) {
+    const std::size_t tag = xml.rfind('<', at), end = xml.find('>', at);
+    if (tag == std::string::npos || end == std::string::npos) continue;
+    if (attribute(xml.substr(tag, end - tag), "format") != "ascii") continue;
+    const std::size_t close = xml.find('<', end);
+    if (close == std::string::npos) continue;
+    std::size_t b = xml.find_last_not_of(" \t\r\n", close - 1);
+    if (b == std::string::npos || b <= end) continue;
+    std::size_t a = b;
+    while (a > end + 1 && !std::isspace(static_cast<unsigned char>(xml[a - 1]))) --a;
+    int64_t last = 0;
+    const auto r = std::from_chars(xml.data() + a, xml.data() + b + 1, last);
+    if (r.ec == std::errc::result_out_of_range) check_last_offset(-1, 1);
+    if (r.ec == std::errc()) check_last_offset(last, 1);
+  }
+
   if (underscore == std::string::npos || attribute(xml.substr(appended, 64), "encoding") != "raw")
     return;
   const uint64_t data = underscore + 1;
   const int word = attribute(root_tag, "header_type") == "UInt64" ? 8 : 4;
-  auto read_word = [&](uint64_t pos) -> uint64_t {
-    if (pos + word > size) fail("an appended array's header runs past the end of the file");
+  const bool big_endian = attribute(root_tag, "byte_order") == "BigEndian";
+  auto read_word_at = [&](uint64_t pos, int bytes) -> uint64_t {
+    if (pos + bytes > size) fail("an appended array's header runs past the end of the file");
     unsigned char b[8] = {};
     in.clear();
     in.seekg(static_cast<std::streamoff>(pos));
-    in.read(reinterpret_cast<char*>(b), word);
+    in.read(reinterpret_cast<char*>(b), bytes);
     uint64_t v = 0;
-    for (int k = word - 1; k >= 0; --k) v = v << 8 | b[k];  // little endian, as VTK writes
+    for (int k = 0; k < bytes; ++k) v = v << 8 | b[big_endian ? k : bytes - 1 - k];
     return v;
   };
+  auto read_word = [&](uint64_t pos) { return read_word_at(pos, word); };
   for (std::size_t at = xml.find("offset=\""); at != std::string::npos;
        at = xml.find("offset=\"", at + 1)) {
     const std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 48), "offset");
@@ -307,19 +333,45 @@ void check_claims(const fs::path& file) {
     if (r.ec != std::errc() || offset > size - data) fail("offset=\"" + v + "\" is past the end");
     const uint64_t pos = data + offset;
     if (ratio == 1) {
-      if (read_word(pos) > size - pos)
-        fail("an appended array claims more bytes than the file has");
+      const uint64_t bytes = read_word(pos);
+      if (bytes > size - pos - word) fail("an appended array claims more bytes than the file has");
+      // The last of a cell array's offsets (raw data is readable here; compressed is not).
+      const std::size_t tag = xml.rfind('<', at);
+      const std::string t = tag == std::string::npos ? "" : xml.substr(tag, at - tag);
+      const std::string type = attribute(t, "type");
+      const uint64_t width = type == "Int64" || type == "UInt64"   ? 8
+                             : type == "Int32" || type == "UInt32" ? 4
+                                                                   : 0;
+      if (attribute(t, "Name") == "offsets" && width && bytes >= width) {
+        const uint64_t at_last = pos + word + bytes - width;
+        int64_t last = 0;
+        if (width == 8) {
+          const uint64_t lo = read_word_at(at_last, 8);
+          std::memcpy(&last, &lo, 8);
+        } else {
+          last = static_cast<int32_t>(static_cast<uint32_t>(read_word_at(at_last, 4)));
+        }
+        check_last_offset(last, 4);
+      }
       continue;
     }
     const uint64_t blocks = read_word(pos), block = read_word(pos + word),
                    last = read_word(pos + 2 * word);
     if (blocks > (size - pos) / word) fail("an appended array claims too many blocks");
     uint64_t compressed = 0;
-    for (uint64_t k = 0; k < blocks; ++k) compressed += read_word(pos + (3 + k) * word);
+    for (uint64_t k = 0; k < blocks && compressed <= size - pos; ++k) {
+      const uint64_t c = read_word(pos + (3 + k) * word);
+      compressed += std::min(c, size);  // (so the sum cannot wrap around)
+    }
     if (compressed > size - pos) fail("an appended array claims more bytes than the file has");
-    // (An empty array has no blocks, whatever block size it names.)
-    if (blocks > 0 && (block > ratio * compressed + 4096 || last > block))
-      fail("an appended array's blocks claim more than its data can hold");
+    // Blocks of `block` bytes, the last one `last` (0: a whole block), uncompressed. (An empty
+    // array has no blocks, whatever block size it names.)
+    if (blocks > 0) {
+      const uint64_t full = blocks - 1, tail = last ? last : block;
+      const uint64_t limit = ratio * compressed + 4096 * blocks;
+      if (tail > block || (full > 0 && block > limit / full) || full * block + tail > limit)
+        fail("an appended array's blocks claim more than its data can hold");
+    }
   }
 }
 

@@ -3,6 +3,7 @@
 // finding; the comment says what used to happen.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
@@ -85,9 +86,9 @@ std::string ascii_vtp(int n, const std::string& point_data) {
 
 TEST(FuzzRegressions, ParticleIdOutsideInt32IsABadFile) {
   // Read review while fuzzing: an id array of doubles was cast to int32 unchecked, undefined
-  // behaviour for 1e300 or NaN (UBSan: float-cast-overflow).
+  // behaviour for 1e300 (UBSan: float-cast-overflow). (VTK reads no "nan" from ASCII.)
   test::TempDir dir("ids");
-  for (const char* id : {"1e300", "nan", "-3e9", "2147483648"}) {
+  for (const char* id : {"1e300", "-3e9", "2147483648"}) {
     test::write_bytes(dir / "p.vtp",
                       ascii_vtp(2, std::string("<DataArray type=\"Float64\" Name=\"id\" "
                                                "format=\"ascii\">0 ") +
@@ -178,7 +179,7 @@ TEST(FuzzRegressions, HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
   // The first array's header: blocks, block size, last block's size, compressed sizes.
   EXPECT_NE(read_error(patched(data + 24, uint64_t(1) << 60)).find("claims more bytes"),
             std::string::npos);
-  EXPECT_NE(read_error(patched(data + 8, uint64_t(1) << 50)).find("blocks claim more"),
+  EXPECT_NE(read_error(patched(data + 16, uint64_t(1) << 50)).find("blocks claim more"),
             std::string::npos);
   EXPECT_NE(read_error(patched(data, uint64_t(1) << 40)).find("too many blocks"),
             std::string::npos);
@@ -195,6 +196,49 @@ TEST(FuzzRegressions, HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
   EXPECT_EQ(read_particles(dir / "good.vtp").size(), 10u);
 }
 
+TEST(FuzzRegressions, CellOffsetsClaimingMoreThanTheFileHoldsAreBadFiles) {
+  // fuzz_particles: in an uncompressed .vtu the last cell offset said 2^47, and VTK allocated a
+  // connectivity array that long (the length comes from the data, not from a header).
+  test::TempDir dir("offsets");
+  write_particles(some_particles(10), dir / "good.vtu", ParticleFormat::Vtu, false);
+  std::string b = test::read_bytes(dir / "good.vtu");
+  const std::size_t tag = b.find("Name=\"offsets\"");
+  ASSERT_NE(tag, std::string::npos);
+  const std::size_t q = b.find("offset=\"", tag) + 8;
+  const std::size_t data = b.find('_', b.find("<AppendedData")) + 1;
+  const std::size_t pos = data + std::stoul(b.substr(q, b.find('"', q) - q));
+  uint64_t bytes = 0;
+  std::memcpy(&bytes, b.data() + pos, 8);  // UInt64 header: the array's size in bytes
+  // The last offset, as the array's type says (VTK 9.1 writes Int64 offsets).
+  const bool wide =
+      b.substr(b.rfind('<', tag), tag - b.rfind('<', tag)).find("Int64") != std::string::npos;
+  ASSERT_GE(bytes, wide ? 8u : 4u);
+  const int64_t huge64 = int64_t(1) << 40;
+  const int32_t huge32 = std::numeric_limits<int32_t>::max();
+  if (wide)
+    std::memcpy(b.data() + pos + 8 + bytes - 8, &huge64, 8);
+  else
+    std::memcpy(b.data() + pos + 8 + bytes - 4, &huge32, 4);
+  test::write_bytes(dir / "bad.vtu", b);
+  const std::string why = read_error(dir / "bad.vtu");
+  EXPECT_NE(why.find(wide ? "offsets end at 1099511627776" : "offsets end at 2147483647"),
+            std::string::npos)
+      << why;
+  EXPECT_EQ(read_particles(dir / "good.vtu").size(), 10u);
+  // The same in ASCII.
+  test::write_bytes(
+      dir / "bad.vtu",
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\">\n"
+      "<UnstructuredGrid>\n<Piece NumberOfPoints=\"2\" NumberOfCells=\"2\">\n"
+      "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" "
+      "format=\"ascii\">0 0 0 1 1 1</DataArray></Points>\n<Cells><DataArray "
+      "type=\"Int32\" Name=\"connectivity\" format=\"ascii\">0 1</DataArray><DataArray "
+      "type=\"Int64\" Name=\"offsets\" format=\"ascii\">1 99999999999</DataArray>"
+      "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">1 1</DataArray>"
+      "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+  EXPECT_NE(read_error(dir / "bad.vtu").find("offsets end at 99999999999"), std::string::npos);
+}
+
 TEST(FuzzRegressions, EmptyFramesReadBack) {
   // fuzz_particles' round trip: the first version of those checks rejected a file of zero points
   // (its arrays have no blocks but still name a block size), which write_particles writes for a
@@ -203,7 +247,7 @@ TEST(FuzzRegressions, EmptyFramesReadBack) {
   for (const bool compress : {true, false})
     for (const char* name : {"e.vtp", "e.vtu"}) {
       write_particles(Particles{}, dir / name,
-                      name[3] == 'p' ? ParticleFormat::Vtp : ParticleFormat::Vtu, compress);
+                      name[4] == 'p' ? ParticleFormat::Vtp : ParticleFormat::Vtu, compress);
       EXPECT_EQ(read_particles(dir / name).size(), 0u) << name << " compress " << compress;
     }
 }
