@@ -31,6 +31,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include "io/vtk_xml.h"
 
@@ -259,7 +260,11 @@ void check_claims(const fs::path& file) {
   std::string xml(static_cast<std::size_t>(std::min<uint64_t>(size, 1 << 20)), '\0');
   in.read(xml.data(), static_cast<std::streamsize>(xml.size()));
   const std::size_t appended = xml.find("<AppendedData");
-  const std::size_t underscore = appended == std::string::npos ? appended : xml.find('_', appended);
+  // Where VTK's parser puts the data: after the tag's '>' and any white space, one character
+  // is skipped (meant to be '_', but it does not check).
+  std::size_t underscore = appended == std::string::npos ? appended : xml.find('>', appended);
+  if (underscore != std::string::npos)
+    underscore = xml.find_first_not_of(" \t\r\n", underscore + 1);
   if (underscore != std::string::npos) xml.resize(underscore);
   const std::size_t root = xml.find("<VTKFile");
   const std::string root_tag =
@@ -285,11 +290,12 @@ void check_claims(const fs::path& file) {
              " bytes");
     }
 
-  // A cell array's connectivity is as long as its last offset says: VTK allocates that much
-  // before reading it. Connectivity entries take a byte at least (ASCII "0 "), 4 in binary.
-  auto check_last_offset = [&](int64_t last, uint64_t bytes_per_entry) {
-    if (last < 0 || uint64_t(last) > room / bytes_per_entry)
-      fail("the cells' offsets end at " + std::to_string(last) +
+  // A cell array's connectivity is as long as an offset says (the one VTK picks by the cell
+  // count): VTK allocates that much before reading it. So no offset may exceed what the file
+  // can hold: connectivity entries take a byte at least (ASCII "0 "), 4 in binary.
+  auto check_offset = [&](int64_t offset, uint64_t bytes_per_entry) {
+    if (offset < 0 || uint64_t(offset) > room / bytes_per_entry)
+      fail("the cells' offsets reach " + std::to_string(offset) +
            ", more connectivity than fits in " + std::to_string(size) + " bytes");
   };
   for (std::size_t at = xml.find("Name=\"offsets\""); at != std::string::npos;
@@ -297,16 +303,18 @@ void check_claims(const fs::path& file) {
     const std::size_t tag = xml.rfind('<', at), end = xml.find('>', at);
     if (tag == std::string::npos || end == std::string::npos) continue;
     if (attribute(xml.substr(tag, end - tag), "format") != "ascii") continue;
-    const std::size_t close = xml.find('<', end);
-    if (close == std::string::npos) continue;
-    std::size_t b = xml.find_last_not_of(" \t\r\n", close - 1);
-    if (b == std::string::npos || b <= end) continue;
-    std::size_t a = b;
-    while (a > end + 1 && !std::isspace(static_cast<unsigned char>(xml[a - 1]))) --a;
-    int64_t last = 0;
-    const auto r = std::from_chars(xml.data() + a, xml.data() + b + 1, last);
-    if (r.ec == std::errc::result_out_of_range) check_last_offset(-1, 1);
-    if (r.ec == std::errc()) check_last_offset(last, 1);
+    const std::size_t close = std::min(xml.find('<', end), xml.size());
+    for (const char* c = xml.data() + end + 1; c < xml.data() + close;) {
+      if (std::isspace(static_cast<unsigned char>(*c))) {
+        ++c;
+        continue;
+      }
+      int64_t offset = 0;
+      const auto r = std::from_chars(c, xml.data() + close, offset);
+      if (r.ec == std::errc::result_out_of_range) check_offset(-1, 1);
+      if (r.ec == std::errc()) check_offset(offset, 1);
+      c = r.ptr == c ? c + 1 : r.ptr;
+    }
   }
 
   if (underscore == std::string::npos || attribute(xml.substr(appended, 64), "encoding") != "raw")
@@ -342,16 +350,20 @@ void check_claims(const fs::path& file) {
       const uint64_t width = type == "Int64" || type == "UInt64"   ? 8
                              : type == "Int32" || type == "UInt32" ? 4
                                                                    : 0;
-      if (attribute(t, "Name") == "offsets" && width && bytes >= width) {
-        const uint64_t at_last = pos + word + bytes - width;
-        int64_t last = 0;
-        if (width == 8) {
-          const uint64_t lo = read_word_at(at_last, 8);
-          std::memcpy(&last, &lo, 8);
-        } else {
-          last = static_cast<int32_t>(static_cast<uint32_t>(read_word_at(at_last, 4)));
+      if (attribute(t, "Name") == "offsets" && width) {
+        std::vector<unsigned char> raw(static_cast<std::size_t>(bytes));
+        in.clear();
+        in.seekg(static_cast<std::streamoff>(pos + word));
+        in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(bytes));
+        for (std::size_t k = 0; k + width <= raw.size(); k += width) {
+          uint64_t v = 0;
+          for (uint64_t j = 0; j < width; ++j)
+            v = v << 8 | raw[k + (big_endian ? j : width - 1 - j)];
+          check_offset(width == 8
+                           ? static_cast<int64_t>(v)
+                           : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(v))),
+                       4);
         }
-        check_last_offset(last, 4);
       }
       continue;
     }

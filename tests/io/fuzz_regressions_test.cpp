@@ -197,8 +197,8 @@ TEST(FuzzRegressions, HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
 }
 
 TEST(FuzzRegressions, CellOffsetsClaimingMoreThanTheFileHoldsAreBadFiles) {
-  // fuzz_particles: in an uncompressed .vtu the last cell offset said 2^47, and VTK allocated a
-  // connectivity array that long (the length comes from the data, not from a header).
+  // fuzz_particles: in an uncompressed .vtu (then .vtp) a cell offset said 2^47, and VTK
+  // allocated a connectivity array that long (the length comes from the data, not a header).
   test::TempDir dir("offsets");
   write_particles(some_particles(10), dir / "good.vtu", ParticleFormat::Vtu, false);
   std::string b = test::read_bytes(dir / "good.vtu");
@@ -221,7 +221,7 @@ TEST(FuzzRegressions, CellOffsetsClaimingMoreThanTheFileHoldsAreBadFiles) {
     std::memcpy(b.data() + pos + 8 + bytes - 4, &huge32, 4);
   test::write_bytes(dir / "bad.vtu", b);
   const std::string why = read_error(dir / "bad.vtu");
-  EXPECT_NE(why.find(wide ? "offsets end at 1099511627776" : "offsets end at 2147483647"),
+  EXPECT_NE(why.find(wide ? "offsets reach 1099511627776" : "offsets reach 2147483647"),
             std::string::npos)
       << why;
   EXPECT_EQ(read_particles(dir / "good.vtu").size(), 10u);
@@ -236,7 +236,20 @@ TEST(FuzzRegressions, CellOffsetsClaimingMoreThanTheFileHoldsAreBadFiles) {
       "type=\"Int64\" Name=\"offsets\" format=\"ascii\">1 99999999999</DataArray>"
       "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">1 1</DataArray>"
       "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
-  EXPECT_NE(read_error(dir / "bad.vtu").find("offsets end at 99999999999"), std::string::npos);
+  EXPECT_NE(read_error(dir / "bad.vtu").find("offsets reach 99999999999"), std::string::npos);
+}
+
+TEST(FuzzRegressions, AppendedDataStartsWhereVtkSaysNotAtTheUnderscore) {
+  // fuzz_particles: "<AppendedData encoding="raw">2\n _..." - VTK takes the first character
+  // after the tag's white space as the marker, whatever it is, so its data started 5 bytes
+  // before where check_claims looked, and VTK read a size of 2^53 from the shifted header.
+  test::TempDir dir("marker");
+  write_particles(some_particles(4), dir / "p.vtp", ParticleFormat::Vtp, false);
+  std::string b = test::read_bytes(dir / "p.vtp");
+  const std::string tag = "<AppendedData encoding=\"raw\">";
+  b.insert(b.find(tag) + tag.size(), "2");
+  test::write_bytes(dir / "p.vtp", b);
+  EXPECT_NE(read_error(dir / "p.vtp").find("corrupt?"), std::string::npos);
 }
 
 TEST(FuzzRegressions, EmptyFramesReadBack) {
