@@ -22,6 +22,7 @@
 #include <vtkXMLUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -450,6 +451,14 @@ Particles read_particles(const fs::path& file) {
     vtkDataArray* arr = pd->GetArray(a);
     if (!arr || !arr->GetName() || arr->GetNumberOfTuples() != n) continue;
     const std::string name = arr->GetName();
+    // VTK's writers put names into XML attributes unescaped: one with a quote or a bracket (its
+    // parser decodes &quot; and the like) would make every file written from these particles
+    // unreadable.
+    if (name.empty() || std::any_of(name.begin(), name.end(), [](char ch) {
+          return std::iscntrl(static_cast<unsigned char>(ch)) || std::strchr("\"'<>&", ch);
+        }))
+      throw BadFileError(file.string() + ": point array name \"" + name +
+                         "\" holds a character that is not allowed (quotes, <, >, &, control)");
     const int c = arr->GetNumberOfComponents();
     const int expected = name == "velocity"                                        ? 3
                          : name == "density" || name == "pressure" || name == "id" ? 1

@@ -11,12 +11,15 @@
 
 namespace sph::fuzz {
 
-// A folder for this process's scratch files: in /dev/shm when there is one (no disk traffic
-// at thousands of files per second), else the system temp folder.
+// A folder for this process's scratch files: under $SPH_FUZZ_SCRATCH, else in /dev/shm when
+// there is one (no disk traffic at thousands of files per second), else the temp folder. A
+// crash skips the clean-up at exit, hence the variable.
 inline const std::filesystem::path& scratch_dir() {
   static const std::filesystem::path dir = [] {
     std::error_code ec;
-    const std::filesystem::path base = std::filesystem::is_directory("/dev/shm", ec)
+    const char* chosen = std::getenv("SPH_FUZZ_SCRATCH");  // scripts/fuzz sets it, removes it
+    const std::filesystem::path base = chosen ? std::filesystem::path(chosen)
+                                       : std::filesystem::is_directory("/dev/shm", ec)
                                            ? std::filesystem::path("/dev/shm")
                                            : std::filesystem::temp_directory_path();
     auto d = base / ("sph-fuzz-" + std::to_string(getpid()));

@@ -252,6 +252,22 @@ TEST(FuzzRegressions, AppendedDataStartsWhereVtkSaysNotAtTheUnderscore) {
   EXPECT_NE(read_error(dir / "p.vtp").find("corrupt?"), std::string::npos);
 }
 
+TEST(FuzzRegressions, ArrayNamesThatWouldBreakTheXmlAreBadFiles) {
+  // fuzz_particles' round trip: an array named velocitd&quot; read as 'velocitd"', and VTK's
+  // writer put that quote into the file unescaped, so the particles, written, read as nothing.
+  test::TempDir dir("names");
+  for (const char* name : {"velocitd&quot;", "a&lt;b", "x&amp;y"}) {
+    test::write_bytes(dir / "p.vtp",
+                      ascii_vtp(1, std::string("<DataArray type=\"Float32\" Name=\"") + name +
+                                       "\" format=\"ascii\">1</DataArray>"));
+    EXPECT_NE(read_error(dir / "p.vtp").find("not allowed"), std::string::npos) << name;
+  }
+  test::write_bytes(dir / "p.vtp", ascii_vtp(1,
+                                             "<DataArray type=\"Float32\" Name=\"temperature_2\" "
+                                             "format=\"ascii\">1</DataArray>"));
+  EXPECT_EQ(read_particles(dir / "p.vtp").size(), 1u);
+}
+
 TEST(FuzzRegressions, EmptyFramesReadBack) {
   // fuzz_particles' round trip: the first version of those checks rejected a file of zero points
   // (its arrays have no blocks but still name a block size), which write_particles writes for a
