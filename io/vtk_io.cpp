@@ -377,11 +377,14 @@ void check_claims(const fs::path& file) {
       compressed += std::min(c, size);  // (so the sum cannot wrap around)
     }
     if (compressed > size - pos) fail("an appended array claims more bytes than the file has");
-    // Blocks of `block` bytes, the last one `last` (0: a whole block), uncompressed. (An empty
-    // array has no blocks, whatever block size it names.)
+    // Blocks of `block` bytes, the last one `last` (0: a whole block), uncompressed. VTK
+    // allocates one block's buffer whatever the count, even for an empty array (which names
+    // the writer's block size, 32 KiB by default): up to 1 MiB passes on its own.
+    const uint64_t limit = ratio * compressed + 4096 * blocks;
+    if (block > std::max<uint64_t>(uint64_t(1) << 20, limit))
+      fail("an appended array's blocks claim more than its data can hold");
     if (blocks > 0) {
       const uint64_t full = blocks - 1, tail = last ? last : block;
-      const uint64_t limit = ratio * compressed + 4096 * blocks;
       if (tail > block || (full > 0 && block > limit / full) || full * block + tail > limit)
         fail("an appended array's blocks claim more than its data can hold");
     }

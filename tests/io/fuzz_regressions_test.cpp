@@ -183,6 +183,10 @@ TEST(FuzzRegressions, HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
             std::string::npos);
   EXPECT_NE(read_error(patched(data, uint64_t(1) << 40)).find("too many blocks"),
             std::string::npos);
+  // fuzz_particles (in CI): an offset one byte off read a header of no blocks and a block size of
+  // 2^60, and VTK allocates one block's buffer even for no blocks.
+  EXPECT_NE(read_error(patched(data + 8, uint64_t(1) << 60)).find("blocks claim more"),
+            std::string::npos);
   // A point count far beyond what the bytes could decompress to (the header has room: VTK pads).
   std::string b = good;
   const std::size_t n = b.find("NumberOfPoints=\"10\"") + 16;
