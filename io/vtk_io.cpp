@@ -22,13 +22,17 @@
 #include <vtkXMLUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
+#include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
+#include <vector>
 
 #include "io/vtk_xml.h"
 
@@ -142,10 +146,31 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
   write_xml_atomic(data, file, compress, "particle file");
 }
 
+namespace {
+// VTK's XML readers and writers report a truncated or garbled file, or a failed write, through
+// their error events, not always through GetErrorCode(): listen for them (this also keeps VTK
+// from printing to stderr; the IoError says it once).
+class ErrorFlag : public vtkCommand {
+ public:
+  static ErrorFlag* New() { return new ErrorFlag; }
+  void Execute(vtkObject*, unsigned long, void* data) override {
+    if (!failed && data) message = static_cast<const char*>(data);
+    failed = true;
+  }
+  bool failed = false;
+  std::string message;
+};
+}  // namespace
+
 void write_xml_atomic(vtkPointSet* data, const fs::path& file, bool compress,
                       const std::string& what) {
   const fs::path tmp = temporary_for(file);
+  unsigned long code = vtkErrorCode::NoError;
+  int err = 0;
   auto configure = [&](auto* w) {
+    vtkNew<ErrorFlag> errors;
+    w->AddObserver(vtkCommand::ErrorEvent, errors);
+    w->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, errors);
     w->SetFileName(tmp.c_str());
     w->SetInputData(data);
     w->SetDataModeToAppended();
@@ -156,7 +181,11 @@ void write_xml_atomic(vtkPointSet* data, const fs::path& file, bool compress,
       w->SetCompressorTypeToZLib();
     else
       w->SetCompressorTypeToNone();
-    return w->Write() == 1 && w->GetErrorCode() == vtkErrorCode::NoError;
+    errno = 0;
+    const bool written = w->Write() == 1;
+    err = errno;  // what the failing write left: VTK's error code does not always say
+    code = w->GetErrorCode();
+    return written && code == vtkErrorCode::NoError && !errors->failed;
   };
   bool ok;
   if (data->IsA("vtkPolyData")) {
@@ -169,26 +198,19 @@ void write_xml_atomic(vtkPointSet* data, const fs::path& file, bool compress,
   if (!ok) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw IoError(file.string() + ": VTK could not write the " + what +
-                  " (disk full or folder not writable?)");
+    const bool full = code == vtkErrorCode::OutOfDiskSpaceError || err == ENOSPC || err == EDQUOT;
+    const std::string why =
+        full       ? "the disk is full (" + std::string(std::strerror(err ? err : ENOSPC)) + ")"
+        : err != 0 ? std::string(std::strerror(err))
+        : code == vtkErrorCode::CannotOpenFileError
+            ? "cannot create the file (folder missing or not writable?)"
+            : "disk full or folder not writable?";
+    throw IoError(file.string() + ": could not write the " + what + ": " + why);
   }
   commit_file(tmp, file);
 }
 
 namespace {
-// VTK's XML readers report a truncated or garbled file through their error events, not always
-// through GetErrorCode(): listen for them (this also keeps VTK from printing to stderr).
-class ErrorFlag : public vtkCommand {
- public:
-  static ErrorFlag* New() { return new ErrorFlag; }
-  void Execute(vtkObject*, unsigned long, void* data) override {
-    if (!failed && data) message = static_cast<const char*>(data);
-    failed = true;
-  }
-  bool failed = false;
-  std::string message;
-};
-
 // A VTK XML file ends with its closing tag; one cut short anywhere (even inside the XML header,
 // where VTK's readers quietly return an empty data set) does not.
 bool ends_with_closing_tag(const fs::path& file) {
@@ -203,17 +225,189 @@ bool ends_with_closing_tag(const fs::path& file) {
 }
 
 template <class Reader>
-vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
+void check_xml(const fs::path& file, const char* kind) {
   vtkNew<Reader> r;
   if (!r->CanReadFile(file.c_str()))
-    throw IoError(file.string() + ": not a VTK XML " + kind + " file");
+    throw BadFileError(file.string() + ": not a VTK XML " + kind + " file");
   if (!ends_with_closing_tag(file))
-    throw IoError(file.string() + ": the " + kind + " file is truncated (no closing </VTKFile>)");
+    throw BadFileError(file.string() + ": the " + kind +
+                       " file is truncated (no closing </VTKFile>)");
+}
+
+// The value of attribute name in the tag text, or "" (no entity decoding: numbers and names).
+std::string attribute(const std::string& tag, const std::string& name) {
+  for (std::size_t at = tag.find(name + "=\""); at != std::string::npos;
+       at = tag.find(name + "=\"", at + 1)) {
+    if (at > 0 && !std::isspace(static_cast<unsigned char>(tag[at - 1]))) continue;
+    const std::size_t b = at + name.size() + 2, e = tag.find('"', b);
+    return e == std::string::npos ? "" : tag.substr(b, e - b);
+  }
+  return "";
+}
+
+// VTK's XML readers allocate what a file's headers claim (point and cell counts, compressed
+// block sizes) before reading the data, so a corrupt header asks for terabytes and the process
+// dies of it. Check every claim against what the file's size allows first. Covers raw appended
+// data (what write_xml_atomic writes) and counts in general; base64 data is left to VTK, and
+// read_xml turns an allocation that fails there into a BadFileError.
+void check_claims(const fs::path& file) {
+  const auto fail = [&](const std::string& what) {
+    throw BadFileError(file.string() + ": " + what + " (corrupt?)");
+  };
+  std::ifstream in(file, std::ios::binary);
+  const uint64_t size = fs::file_size(file);
+  // The XML part: everything before the appended data (which starts with '_'), at most 1 MiB
+  // (an ASCII file's counts come first).
+  std::string xml(static_cast<std::size_t>(std::min<uint64_t>(size, 1 << 20)), '\0');
+  in.read(xml.data(), static_cast<std::streamsize>(xml.size()));
+  const std::size_t appended = xml.find("<AppendedData");
+  // Where VTK's parser puts the data: after the tag's '>' and any white space, one character
+  // is skipped (meant to be '_', but it does not check).
+  std::size_t underscore = appended == std::string::npos ? appended : xml.find('>', appended);
+  if (underscore != std::string::npos)
+    underscore = xml.find_first_not_of(" \t\r\n", underscore + 1);
+  if (underscore != std::string::npos) xml.resize(underscore);
+  const std::size_t root = xml.find("<VTKFile");
+  const std::string root_tag =
+      root == std::string::npos ? "" : xml.substr(root, xml.find('>', root) - root);
+  const std::string compressor = attribute(root_tag, "compressor");
+  // The most a compressor can shrink data by: zlib 1032:1, LZ4 255:1; LZMA, generously, 8192:1.
+  const uint64_t ratio = compressor.empty()                      ? 1
+                         : compressor == "vtkZLibDataCompressor" ? 1032
+                         : compressor == "vtkLZ4DataCompressor"  ? 255
+                         : compressor == "vtkLZMADataCompressor" ? 8192
+                                                                 : 0;
+  if (ratio == 0) fail("unknown compressor \"" + compressor + "\"");
+  const uint64_t room = ratio * size + 4096;  // bytes the file can hold once decompressed
+  for (const char* count : {"NumberOfPoints", "NumberOfCells", "NumberOfVerts", "NumberOfLines",
+                            "NumberOfStrips", "NumberOfPolys"})
+    for (std::size_t at = xml.find(count); at != std::string::npos; at = xml.find(count, at + 1)) {
+      const std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 64), count);
+      uint64_t n = 0;
+      const auto r = std::from_chars(v.data(), v.data() + v.size(), n);
+      // A point or a cell takes 4 bytes at least, decompressed.
+      if ((r.ec == std::errc() && n > room / 4) || r.ec == std::errc::result_out_of_range)
+        fail(std::string(count) + "=\"" + v + "\" cannot fit in " + std::to_string(size) +
+             " bytes");
+    }
+
+  // A cell array's connectivity is as long as an offset says (the one VTK picks by the cell
+  // count): VTK allocates that much before reading it. So no offset may exceed what the file
+  // can hold: connectivity entries take a byte at least (ASCII "0 "), 4 in binary.
+  auto check_offset = [&](int64_t offset, uint64_t bytes_per_entry) {
+    if (offset < 0 || uint64_t(offset) > room / bytes_per_entry)
+      fail("the cells' offsets reach " + std::to_string(offset) +
+           ", more connectivity than fits in " + std::to_string(size) + " bytes");
+  };
+  for (std::size_t at = xml.find("Name=\"offsets\""); at != std::string::npos;
+       at = xml.find("Name=\"offsets\"", at + 1)) {
+    const std::size_t tag = xml.rfind('<', at), end = xml.find('>', at);
+    if (tag == std::string::npos || end == std::string::npos) continue;
+    if (attribute(xml.substr(tag, end - tag), "format") != "ascii") continue;
+    const std::size_t close = std::min(xml.find('<', end), xml.size());
+    for (const char* c = xml.data() + end + 1; c < xml.data() + close;) {
+      if (std::isspace(static_cast<unsigned char>(*c))) {
+        ++c;
+        continue;
+      }
+      int64_t offset = 0;
+      const auto r = std::from_chars(c, xml.data() + close, offset);
+      if (r.ec == std::errc::result_out_of_range) check_offset(-1, 1);
+      if (r.ec == std::errc()) check_offset(offset, 1);
+      c = r.ptr == c ? c + 1 : r.ptr;
+    }
+  }
+
+  if (underscore == std::string::npos || attribute(xml.substr(appended, 64), "encoding") != "raw")
+    return;
+  const uint64_t data = underscore + 1;
+  const int word = attribute(root_tag, "header_type") == "UInt64" ? 8 : 4;
+  const bool big_endian = attribute(root_tag, "byte_order") == "BigEndian";
+  auto read_word_at = [&](uint64_t pos, int bytes) -> uint64_t {
+    if (pos + bytes > size) fail("an appended array's header runs past the end of the file");
+    unsigned char b[8] = {};
+    in.clear();
+    in.seekg(static_cast<std::streamoff>(pos));
+    in.read(reinterpret_cast<char*>(b), bytes);
+    uint64_t v = 0;
+    for (int k = 0; k < bytes; ++k) v = v << 8 | b[big_endian ? k : bytes - 1 - k];
+    return v;
+  };
+  auto read_word = [&](uint64_t pos) { return read_word_at(pos, word); };
+  for (std::size_t at = xml.find("offset=\""); at != std::string::npos;
+       at = xml.find("offset=\"", at + 1)) {
+    const std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 48), "offset");
+    uint64_t offset = 0;
+    const auto r = std::from_chars(v.data(), v.data() + v.size(), offset);
+    if (r.ec != std::errc() || offset > size - data) fail("offset=\"" + v + "\" is past the end");
+    const uint64_t pos = data + offset;
+    if (ratio == 1) {
+      const uint64_t bytes = read_word(pos);
+      if (bytes > size - pos - word) fail("an appended array claims more bytes than the file has");
+      // The last of a cell array's offsets (raw data is readable here; compressed is not).
+      const std::size_t tag = xml.rfind('<', at);
+      const std::string t = tag == std::string::npos ? "" : xml.substr(tag, at - tag);
+      const std::string type = attribute(t, "type");
+      const uint64_t width = type == "Int64" || type == "UInt64"   ? 8
+                             : type == "Int32" || type == "UInt32" ? 4
+                                                                   : 0;
+      if (attribute(t, "Name") == "offsets" && width) {
+        std::vector<unsigned char> raw(static_cast<std::size_t>(bytes));
+        in.clear();
+        in.seekg(static_cast<std::streamoff>(pos + word));
+        in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(bytes));
+        for (std::size_t k = 0; k + width <= raw.size(); k += width) {
+          uint64_t v = 0;
+          for (uint64_t j = 0; j < width; ++j)
+            v = v << 8 | raw[k + (big_endian ? j : width - 1 - j)];
+          check_offset(width == 8
+                           ? static_cast<int64_t>(v)
+                           : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(v))),
+                       4);
+        }
+      }
+      continue;
+    }
+    const uint64_t blocks = read_word(pos), block = read_word(pos + word),
+                   last = read_word(pos + 2 * word);
+    if (blocks > (size - pos) / word) fail("an appended array claims too many blocks");
+    uint64_t compressed = 0;
+    for (uint64_t k = 0; k < blocks && compressed <= size - pos; ++k) {
+      const uint64_t c = read_word(pos + (3 + k) * word);
+      compressed += std::min(c, size);  // (so the sum cannot wrap around)
+    }
+    if (compressed > size - pos) fail("an appended array claims more bytes than the file has");
+    // Blocks of `block` bytes, the last one `last` (0: a whole block), uncompressed. VTK
+    // allocates one block's buffer whatever the count, even for an empty array (which names
+    // the writer's block size, 32 KiB by default): up to 1 MiB passes on its own.
+    const uint64_t limit = ratio * compressed + 4096 * blocks;
+    if (block > std::max<uint64_t>(uint64_t(1) << 20, limit))
+      fail("an appended array's blocks claim more than its data can hold");
+    if (blocks > 0) {
+      const uint64_t full = blocks - 1, tail = last ? last : block;
+      if (tail > block || (full > 0 && block > limit / full) || full * block + tail > limit)
+        fail("an appended array's blocks claim more than its data can hold");
+    }
+  }
+}
+
+template <class Reader>
+vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
+  check_claims(file);  // (check_xml came first, in check_particle_file)
+  vtkNew<Reader> r;
   vtkNew<ErrorFlag> errors;
   r->AddObserver(vtkCommand::ErrorEvent, errors);
   r->GetExecutive()->AddObserver(vtkCommand::ErrorEvent, errors);
   r->SetFileName(file.c_str());
-  r->Update();
+  try {
+    r->Update();
+  } catch (const std::bad_alloc&) {  // what a header claimed: see check_claims
+    throw BadFileError(file.string() + ": the " + std::string(kind) +
+                       " file claims more data than fits in memory (corrupt?)");
+  }
+  if (r->GetNumberOfPieces() < 1)
+    throw BadFileError(file.string() + ": the " + std::string(kind) +
+                       " file holds no Piece (no points)");
   vtkPointSet* out = r->GetOutput();
   const bool short_read = out && out->GetNumberOfPoints() != r->GetNumberOfPoints();
   if (errors->failed || r->GetErrorCode() != vtkErrorCode::NoError || !out || short_read) {
@@ -221,24 +415,33 @@ vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
     while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
     const std::size_t nl = why.rfind('\n');
     if (nl != std::string::npos) why = why.substr(nl + 1);
-    throw IoError(file.string() + ": VTK could not read the " + kind + " file (truncated or " +
-                  "corrupt?)" + (why.empty() ? "" : ": " + why));
+    throw BadFileError(file.string() + ": VTK could not read the " + kind +
+                       " file (truncated or corrupt?)" + (why.empty() ? "" : ": " + why));
   }
   return out;
 }
 }  // namespace
 
-Particles read_particles(const fs::path& file) {
+void check_particle_file(const fs::path& file) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw IoError(file.string() + ": no such particle file");
-  vtkSmartPointer<vtkPointSet> data;
+  if (!fs::is_regular_file(file, ec)) throw BadFileError(file.string() + ": no such particle file");
   const std::string ext = file.extension().string();
   if (ext == ".vtp")
-    data = read_xml<vtkXMLPolyDataReader>(file, "PolyData");
+    check_xml<vtkXMLPolyDataReader>(file, "PolyData");
   else if (ext == ".vtu")
-    data = read_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
+    check_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
   else
-    throw IoError(file.string() + ": unknown particle file type '" + ext + "': allowed .vtp, .vtu");
+    throw BadFileError(file.string() + ": unknown particle file type '" + ext +
+                       "': allowed .vtp, .vtu");
+}
+
+Particles read_particles(const fs::path& file) {
+  check_particle_file(file);
+  vtkSmartPointer<vtkPointSet> data;
+  if (file.extension() == ".vtp")
+    data = read_xml<vtkXMLPolyDataReader>(file, "PolyData");
+  else
+    data = read_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
   Particles p;
   const vtkIdType n = data->GetNumberOfPoints();
   for (vtkIdType i = 0; i < n; ++i) {
@@ -251,16 +454,38 @@ Particles read_particles(const fs::path& file) {
     vtkDataArray* arr = pd->GetArray(a);
     if (!arr || !arr->GetName() || arr->GetNumberOfTuples() != n) continue;
     const std::string name = arr->GetName();
+    // VTK's writers put names into XML attributes unescaped: one with a quote or a bracket (its
+    // parser decodes &quot; and the like) would make every file written from these particles
+    // unreadable.
+    if (name.empty() || std::any_of(name.begin(), name.end(), [](char ch) {
+          return std::iscntrl(static_cast<unsigned char>(ch)) || std::strchr("\"'<>&", ch);
+        }))
+      throw BadFileError(file.string() + ": point array name \"" + name +
+                         "\" holds a character that is not allowed (quotes, <, >, &, control)");
     const int c = arr->GetNumberOfComponents();
-    if (name == "velocity" && c == 3) {
+    const int expected = name == "velocity"                                        ? 3
+                         : name == "density" || name == "pressure" || name == "id" ? 1
+                                                                                   : c;
+    if (c != expected)
+      throw BadFileError(file.string() + ": point array " + name + " has " + std::to_string(c) +
+                         " components, not " + std::to_string(expected));
+    if (name == "velocity") {
       for (vtkIdType i = 0; i < n; ++i)
         for (int k = 0; k < 3; ++k) p.velocity[i][k] = float(arr->GetComponent(i, k));
-    } else if (name == "density" && c == 1) {
+    } else if (name == "density") {
       for (vtkIdType i = 0; i < n; ++i) p.density[i] = float(arr->GetComponent(i, 0));
-    } else if (name == "pressure" && c == 1) {
+    } else if (name == "pressure") {
       for (vtkIdType i = 0; i < n; ++i) p.pressure[i] = float(arr->GetComponent(i, 0));
-    } else if (name == "id" && c == 1) {
-      for (vtkIdType i = 0; i < n; ++i) p.id[i] = static_cast<int32_t>(arr->GetComponent(i, 0));
+    } else if (name == "id") {
+      for (vtkIdType i = 0; i < n; ++i) {
+        const double id = arr->GetComponent(i, 0);
+        // Converting a double outside int32 to int32 is undefined behaviour, not an error.
+        if (!(id >= std::numeric_limits<int32_t>::min() &&
+              id <= std::numeric_limits<int32_t>::max()))
+          throw BadFileError(file.string() + ": the id of point " + std::to_string(i) + " (" +
+                             std::to_string(id) + ") is not a 32-bit integer");
+        p.id[i] = static_cast<int32_t>(id);
+      }
     } else {
       std::vector<float>& f = p.add_field(name, c);
       for (vtkIdType i = 0; i < n; ++i)
@@ -273,14 +498,16 @@ Particles read_particles(const fs::path& file) {
 void write_file_atomic(const fs::path& file, const std::string& text) {
   const fs::path tmp = temporary_for(file);
   {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     out << text;
-    out.flush();
+    out.close();  // flushes: a full disk shows here at the latest
     if (!out) {
-      out.close();
+      const int err = errno;  // what the failing write or open left (ENOSPC, EACCES, ...)
       std::error_code ec;
       fs::remove(tmp, ec);
-      throw IoError(file.string() + ": cannot write (disk full or folder not writable?)");
+      throw IoError(file.string() + ": cannot write: " +
+                    (err ? std::strerror(err) : "disk full or folder not writable?"));
     }
   }
   commit_file(tmp, file);
