@@ -337,9 +337,10 @@ class Reader {
   [[noreturn]] void fail(const std::string& what) const {
     for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it) {
       const std::string key = it->substr(0, it->find('='));
-      if (what.rfind(key, 0) == 0 && (what.size() == key.size() ||
-                                      !std::isalnum(static_cast<unsigned char>(what[key.size()])) &&
-                                          what[key.size()] != '_' && what[key.size()] != '.'))
+      if (what.rfind(key, 0) == 0 &&
+          (what.size() == key.size() ||
+           (!std::isalnum(static_cast<unsigned char>(what[key.size()])) &&
+            what[key.size()] != '_' && what[key.size()] != '.')))
         throw CaseError("--set " + *it + ": " + what);
     }
     throw CaseError(source_ + ": " + what);

@@ -98,7 +98,9 @@ FolderReport expect_whole(const fs::path& out, const std::string& when) {
   }
   if (fs::exists(out / "log.txt")) {
     const std::string log = slurp(out / "log.txt");
-    if (!log.empty()) EXPECT_EQ(log.back(), '\n') << "log.txt ends mid-line";
+    if (!log.empty()) {
+      EXPECT_EQ(log.back(), '\n') << "log.txt ends mid-line";
+    }
   }
   for (const char* series : {"particles", "surface"}) {
     const fs::path pvd = out / (std::string(series) + ".pvd");
