@@ -357,13 +357,13 @@ void check_claims(const fs::path& file) {
         in.seekg(static_cast<std::streamoff>(pos + word));
         in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(bytes));
         for (std::size_t k = 0; k + width <= raw.size(); k += width) {
-          uint64_t v = 0;
+          uint64_t entry = 0;
           for (uint64_t j = 0; j < width; ++j)
-            v = v << 8 | raw[k + (big_endian ? j : width - 1 - j)];
-          check_offset(width == 8
-                           ? static_cast<int64_t>(v)
-                           : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(v))),
-                       4);
+            entry = entry << 8 | raw[k + (big_endian ? j : width - 1 - j)];
+          check_offset(
+              width == 8 ? static_cast<int64_t>(entry)
+                         : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(entry))),
+              4);
         }
       }
       continue;
