@@ -20,6 +20,7 @@
 #include "io/case.h"
 #include "io/run.h"
 #include "io/surface_run.h"
+#include "io/tradeoff.h"
 #include "io/validate.h"
 #include "io/vtk_io.h"
 #include "solver/errors.h"
@@ -182,6 +183,57 @@ int cmd_surface(const std::string& out, const std::vector<std::string>& sets, in
 int cmd_check(const std::string& out) {
   const sph::io::CheckReport r = sph::io::check_series(out, std::cout);
   return r.closed_and_manifold() ? kOk : kCheckFailed;
+}
+
+std::vector<sph::io::VarySpec> vary_specs(const std::vector<std::string>& varies) {
+  if (varies.empty())
+    throw sph::io::CaseError("--vary: give at least one, e.g. --vary time.dt=6e-5,3e-5");
+  std::vector<sph::io::VarySpec> specs;
+  for (const std::string& v : varies) specs.push_back(sph::io::parse_vary(v));
+  return specs;
+}
+
+// Exit status 4 when the plot could not be made (the CSV is complete), as for sph validate.
+int cmd_tradeoff(const std::string& case_file, const std::vector<std::string>& varies,
+                 const std::vector<std::string>& sets, const std::string& out, int threads,
+                 bool quiet) {
+  sph::io::TradeoffSettings st;
+  st.case_file = case_file;
+  st.sets = sets;
+  st.specs = vary_specs(varies);
+  for (const sph::io::Case& c :
+       sph::io::load_combinations(case_file, sets, st.specs, sph::io::combinations(st.specs)))
+    check_memory(c.scene);
+  prepare_output_folder(out);
+  st.out = out;
+  st.threads = threads;
+  st.console = quiet ? nullptr : &std::cout;
+  st.version = SPH_VERSION;
+  const sph::io::RunOptions o = run_options(out, threads, quiet);  // installs the signal handlers
+  st.stop = o.stop;
+  const sph::io::TradeoffResult r = sph::io::run_tradeoff(st);
+  std::size_t unstable_runs = 0;
+  for (const sph::io::TradeoffRow& row : r.rows) unstable_runs += row.status != "ok";
+  std::cout << r.rows.size() << " runs (" << unstable_runs
+            << " unstable): " << (fs::path(out) / "tradeoff.csv").string() << "\n";
+  if (!r.plotted) {
+    std::cerr << "error: " << r.plot_message << "\n";
+    return kIoError;
+  }
+  if (!quiet) std::cout << r.plot_message << "\n";
+  return kOk;
+}
+
+int cmd_sweep(const std::string& case_file, const std::vector<std::string>& varies,
+              const std::vector<std::string>& sets, const std::string& out) {
+  const std::vector<sph::io::VarySpec> specs = vary_specs(varies);
+  sph::io::load_combinations(case_file, sets, specs, sph::io::combinations(specs));
+  prepare_output_folder(out);
+  const auto files = sph::io::write_sweep(case_file, sets, specs, out, SPH_VERSION);
+  std::cout << files.size() << " case files and " << (fs::path(out) / "sweep.csv").string()
+            << "; start each with: sph run " << (fs::path(out) / "run_NNN.json").string() << " -o "
+            << (fs::path(out) / "run_NNN").string() << "\n";
+  return kOk;
 }
 
 std::string sec(double s) {
@@ -350,6 +402,34 @@ int main(int argc, char** argv) {
   validate->add_flag("--quiet", quiet, "print only the errors against the experiment");
   validate->add_flag("--force", force, "write into a folder that holds another case's output");
 
+  std::vector<std::string> varies;
+  std::string bench_out = "tradeoff", sweep_out;
+  int bench_threads = 1;
+  CLI::App* bench = app.add_subcommand("bench", "measurements of the solver's trades");
+  bench->require_subcommand(1);
+  CLI::App* tradeoff = bench->add_subcommand(
+      "tradeoff",
+      "run a case once per combination of --vary settings: cost against error, CSV and PNG");
+  tradeoff->add_option("case", case_file, "case file (JSON)")->required();
+  tradeoff
+      ->add_option("--vary", varies,
+                   "key.path=v1,v2,... (JSON values), or linked keys k1,k2=[a1,a2],[b1,b2] "
+                   "changed together (repeatable; combinations: every one with every other)")
+      ->required();
+  tradeoff->add_option("--set", sets, "override a case parameter for every run (repeatable)");
+  tradeoff->add_option("-o,--out", bench_out, "output folder: tradeoff.csv, tradeoff.png, run_NNN/")
+      ->capture_default_str();
+  tradeoff->add_option("--threads", bench_threads, "OpenMP threads of each run")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+  tradeoff->add_flag("--quiet", quiet, "print only the summary and errors");
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "write one resolved case file per combination of --vary settings, for a scheduler");
+  sweep->add_option("case", case_file, "case file (JSON)")->required();
+  sweep->add_option("--vary", varies, "as for sph bench tradeoff (repeatable)")->required();
+  sweep->add_option("--set", sets, "override a case parameter in every file (repeatable)");
+  sweep->add_option("-o,--out", sweep_out, "folder for run_NNN.json and sweep.csv")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -363,6 +443,8 @@ int main(int argc, char** argv) {
     if (*surface) return cmd_surface(folder, sets, threads);
     if (*check) return cmd_check(folder);
     if (*validate) return cmd_validate(resolution, validate_out, sets, threads, quiet, force);
+    if (*tradeoff) return cmd_tradeoff(case_file, varies, sets, bench_out, bench_threads, quiet);
+    if (*sweep) return cmd_sweep(case_file, varies, sets, sweep_out);
   } catch (const sph::io::CaseError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kBadInput;

@@ -9,7 +9,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${dam_break_json}
 file(READ ${dam_break_json} SPH_DAM_BREAK_JSON)
 configure_file(dam_break_case.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/dam_break_case.cpp @ONLY)
 add_library(sph_io STATIC case.cpp mesh_shape.cpp vtk_io.cpp run.cpp surface_io.cpp surface_run.cpp
-            validate.cpp checkpoint.cpp ${CMAKE_CURRENT_BINARY_DIR}/dam_break_case.cpp)
+            validate.cpp tradeoff.cpp checkpoint.cpp ${CMAKE_CURRENT_BINARY_DIR}/dam_break_case.cpp)
 add_library(sph::io ALIAS sph_io)
 target_link_libraries(sph_io PUBLIC sph::solver sph::surface PRIVATE CGAL::CGAL ${VTK_LIBRARIES} nlohmann_json::nlohmann_json sph_warnings)
 vtk_module_autoinit(TARGETS sph_io MODULES ${VTK_LIBRARIES})

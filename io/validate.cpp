@@ -65,11 +65,9 @@ uint32_t find_root(std::vector<uint32_t>& parent, uint32_t i) {
   return i;
 }
 
-// The geometry of Martin & Moyce's column in a case, or a CaseError saying what differs.
-struct Column {
-  double a = 0, g = 0;
-};
-Column column_of(const SceneDef& s) {
+}  // namespace
+
+MartinMoyceColumn martin_moyce_column(const SceneDef& s) {
   const std::string what =
       "sph validate dam-break needs Martin & Moyce's column (one block of width a and height 2a "
       "across the tank's depth, on the floor against the back wall: particles.blocks[0].min = "
@@ -98,6 +96,20 @@ Column column_of(const SceneDef& s) {
                     exact(s.gravity.z) + "]");
   return {a, -double(s.gravity.y)};
 }
+
+ColumnGauge column_gauge(const SceneDef& s) {
+  ColumnGauge gauge;
+  gauge.spacing = s.particles.spacing;
+  gauge.link_radius = s.particles.support_radius;
+  gauge.wall_x = s.domain.min.x;
+  // 2 h: narrower strips see the particle layers at the wall (the second one thins out)
+  gauge.wall_band = 2 * s.particles.support_radius;
+  gauge.particle_mass = s.fluid.particle_mass;
+  gauge.depth = s.domain.max.z - s.domain.min.z;
+  return gauge;
+}
+
+namespace {
 
 std::string plot_script(const DamBreakValidation& v) {
   auto list = [](const std::vector<double>& x) {
@@ -169,7 +181,7 @@ bool is_png(const fs::path& f) {
 // Runs `python script` with its output into a file; returns the exit status (-1: could not run)
 // and what it printed.
 int run_python(const std::string& python, const fs::path& script, std::string& printed) {
-  const fs::path log = script.parent_path() / ".plot_validation.out";
+  const fs::path log = script.parent_path() / ("." + script.stem().string() + ".out");
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
@@ -197,9 +209,9 @@ int run_python(const std::string& python, const fs::path& script, std::string& p
   return status;
 }
 
-// Makes OUT/validation.png; says how, or why it could not.
-bool make_plot(const fs::path& out, std::string& message) {
-  const fs::path script = out / "plot_validation.py", png = out / "validation.png";
+}  // namespace
+
+bool run_plot_script(const fs::path& script, const fs::path& png, std::string& message) {
   std::vector<std::string> pythons;
   if (const char* p = std::getenv("SPH_PYTHON"); p && *p)
     pythons = {p};
@@ -231,8 +243,6 @@ bool make_plot(const fs::path& out, std::string& message) {
             tried;
   return false;
 }
-
-}  // namespace
 
 const Curve& martin_moyce_surge() {
   return kSurge;
@@ -340,7 +350,7 @@ Case dam_break_validation_case(const DamBreakSettings& st) {
   const std::string source = "cases/dam_break.json (built into sph)";
   // First the case as the user changed it: its column and its ratios h / s and dt / s.
   const Case base = parse_case(kDamBreakCaseJson, source, st.overrides);
-  const Column col = column_of(base.scene);
+  const MartinMoyceColumn col = martin_moyce_column(base.scene);
   const ParticlesDef& p = base.scene.particles;
   const double s = col.a / r;
   const double scale = s / double(p.spacing);
@@ -358,7 +368,7 @@ Case dam_break_validation_case(const DamBreakSettings& st) {
   // Then the user's own settings again, so that what they set explicitly wins.
   sets.insert(sets.end(), st.overrides.begin(), st.overrides.end());
   Case c = parse_case(kDamBreakCaseJson, source, sets);
-  column_of(c.scene);
+  martin_moyce_column(c.scene);
   return c;
 }
 
@@ -406,7 +416,7 @@ std::string validation_summary(const DamBreakValidation& v, const fs::path& out)
 
 DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptions& options) {
   const Case c = dam_break_validation_case(st);
-  const Column col = column_of(c.scene);
+  const MartinMoyceColumn col = martin_moyce_column(c.scene);
   DamBreakValidation v;
   v.a = col.a;
   v.g = col.g;
@@ -415,14 +425,7 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptio
   v.dt = c.scene.time.dt;
   v.particles = particle_count(c.scene);
 
-  ColumnGauge gauge;
-  gauge.spacing = c.scene.particles.spacing;
-  gauge.link_radius = c.scene.particles.support_radius;
-  gauge.wall_x = c.scene.domain.min.x;
-  // 2 h: narrower strips see the particle layers at the wall (the second one thins out)
-  gauge.wall_band = 2 * c.scene.particles.support_radius;
-  gauge.particle_mass = c.scene.fluid.particle_mass;
-  gauge.depth = c.scene.domain.max.z - c.scene.domain.min.z;
+  const ColumnGauge gauge = column_gauge(c.scene);
   const double T_per_t = std::sqrt(2 * col.g / col.a), tau_per_t = std::sqrt(col.g / col.a);
   double next = 0;
   RunOptions o = options;
@@ -448,7 +451,8 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptio
 
   write_file_atomic(options.out / "validation.csv", validation_csv(v.samples));
   write_file_atomic(options.out / "plot_validation.py", plot_script(v));
-  v.plotted = make_plot(options.out, v.plot_message);
+  v.plotted = run_plot_script(options.out / "plot_validation.py", options.out / "validation.png",
+                              v.plot_message);
 
   std::ofstream log(options.out / "log.txt", std::ios::app);
   log << validation_summary(v, options.out) << v.plot_message << "\n";

@@ -76,6 +76,17 @@ struct ColumnMeasure {
 ColumnMeasure measure_column(std::span<const Vec3> positions, std::span<const float> densities,
                              const ColumnGauge& gauge);
 
+// The gauge sph validate reads a scene's column with: link radius h, wall strip 2 h wide.
+ColumnGauge column_gauge(const SceneDef& scene);
+
+// Martin & Moyce's column in a scene: its width a (m) and gravity g (m/s^2). Throws CaseError
+// saying what differs when the scene is not that column (one block of width a and height 2a
+// across the tank's depth, on the floor against the back wall x = domain.min.x, gravity -y).
+struct MartinMoyceColumn {
+  double a = 0, g = 0;
+};
+MartinMoyceColumn martin_moyce_column(const SceneDef& scene);
+
 // Indices of the largest group of positions connected by links shorter than link_radius,
 // counting only positions with at least min_neighbours neighbours closer than link_radius
 // (ascending; among groups of equal size, the one holding the lowest index).
@@ -137,6 +148,12 @@ struct DamBreakValidation {
 // result, not thrown: the CSV and the errors are complete without it. Throws what run_case throws
 // (UnstableError, Interrupted, IoError) and CaseError.
 DamBreakValidation validate_dam_break(const DamBreakSettings& settings, const RunOptions& options);
+
+// Runs a matplotlib script (that writes png) with python3: the interpreter in $SPH_PYTHON if set,
+// else python3 on the PATH, then /usr/bin/python3. True when png is then a whole PNG file; message
+// says by what, or why not (a partial png is removed). Used by sph validate and sph bench.
+bool run_plot_script(const std::filesystem::path& script, const std::filesystem::path& png,
+                     std::string& message);
 
 // OUT/validation.csv: t,T,Z,tau,H,Z_experiment,H_experiment (the experiment interpolated at the
 // sample's T and tau; empty outside the table).
