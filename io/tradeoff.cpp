@@ -305,16 +305,23 @@ with open(os.path.join(here, "tradeoff.csv")) as f:
             bad.append(row["run"] + " " + row["label"] + ": " + row["status"])
             continue
         pts.append((float(row["solver_per_sim_s"]), float(row[error_name]),
-                    row["run"] + ": " + row["label"], row["pareto"] == "1"))
-fig, ax = plt.subplots(figsize=(9, 6))
+                    row["run"], row["label"], row["pareto"] == "1"))
+# Points are labelled with their run number; the settings of each are listed beside the axes.
+fig = plt.figure(figsize=(14, 6.5))
+ax = fig.add_axes([0.07, 0.1, 0.5, 0.82])
 if pts:
     xs = [p[0] for p in pts]; ys = [p[1] for p in pts]
     ax.scatter(xs, ys, color="tab:blue", zorder=3, label="runs")
-    front = sorted((p for p in pts if p[3]), key=lambda p: p[0])
+    front = sorted((p for p in pts if p[4]), key=lambda p: p[0])
     ax.plot([p[0] for p in front], [p[1] for p in front], "-o", color="tab:red", mfc="none",
             ms=11, zorder=2, label="Pareto front")
-    for x, y, label, _ in pts:
-        ax.annotate(label, (x, y), textcoords="offset points", xytext=(5, 4), fontsize=7)
+    for x, y, run, _, _ in pts:
+        ax.annotate(run.replace("run_", ""), (x, y), textcoords="offset points", xytext=(4, 3),
+                    fontsize=8)
+    listing = "\n".join(p[2].replace("run_", "") + ("*" if p[4] else " ") + "  " + p[3]
+                         for p in sorted(pts, key=lambda p: p[2]))
+    fig.text(0.6, 0.92, "run (* on the Pareto front): settings\n" + listing, va="top",
+             family="monospace", fontsize=max(5, min(7, int(300 / max(1, len(pts) + 1)))))
     if min(xs) > 0 and max(xs) / min(xs) > 10: ax.set_xscale("log")
     if min(ys) > 0 and max(ys) / min(ys) > 10: ax.set_yscale("log")
 ax.set_xlabel("cost: solver wall seconds per simulated second")
@@ -323,8 +330,7 @@ title = "speed/accuracy trade"
 if bad: title += " (left out: " + "; ".join(bad)[:120] + ")"
 ax.set_title(title, fontsize=10)
 ax.grid(True, which="both", color="0.9")
-ax.legend(loc="upper right")
-fig.tight_layout()
+ax.legend(loc="best")
 tmp = os.path.join(here, ".tradeoff.png.tmp")
 fig.savefig(tmp, dpi=110, format="png")
 os.replace(tmp, os.path.join(here, "tradeoff.png"))
