@@ -474,13 +474,7 @@ TradeoffResult run_tradeoff(const TradeoffSettings& st) {
   TradeoffResult res;
   res.combos = combinations(st.specs);
   const std::vector<Case> cases = load_combinations(st.case_file, st.sets, st.specs, res.combos);
-  bool all_columns = !cases.empty();
-  for (const Case& c : cases) try {
-      martin_moyce_column(c.scene);
-    } catch (const CaseError&) {
-      all_columns = false;
-    }
-  res.error_name = all_columns ? "front_rms" : "density_error_max";
+  res.error_name = "density_error_max";  // until every run has a front error
 
   std::error_code ec;
   fs::create_directories(st.out, ec);
@@ -524,12 +518,23 @@ TradeoffResult run_tradeoff(const TradeoffSettings& st) {
       *st.console << "  " << row.status
                   << (row.status == "ok" ? "" : ": " + row.message.substr(0, 200)) << "; "
                   << num(row.solver_per_simulated) << " solver s per simulated s, "
-                  << res.error_name << " "
-                  << num(res.error_name == "front_rms" ? row.front_rms : row.density_error_max)
-                  << "\n"
+                  << "front_rms " << num(row.front_rms) << ", density_error_max "
+                  << num(row.density_error_max) << "\n"
                   << std::flush;
   }
 
+  // The surge-front error where every run that finished has one (Martin & Moyce's column, run
+  // past their first point), else the bulk density error.
+  bool fronts = false;
+  for (const TradeoffRow& r : res.rows)
+    if (r.status == "ok") {
+      if (!std::isfinite(r.front_rms)) {
+        fronts = false;
+        break;
+      }
+      fronts = true;
+    }
+  res.error_name = fronts ? "front_rms" : "density_error_max";
   std::vector<double> x, y;
   for (const TradeoffRow& r : res.rows) {
     x.push_back(r.status == "ok" ? r.solver_per_simulated : kNaN);

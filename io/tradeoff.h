@@ -110,7 +110,9 @@ struct TradeoffSettings {
 struct TradeoffResult {
   std::vector<Combination> combos;
   std::vector<TradeoffRow> rows;
-  std::string error_name;  // the error on the plot's y axis: "front_rms" or "density_error_max"
+  // The error on the plot's y axis and of the Pareto front: "front_rms" when every run that
+  // finished has one, else "density_error_max".
+  std::string error_name;
   bool plotted = false;
   std::string plot_message;
 };

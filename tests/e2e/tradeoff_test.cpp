@@ -133,6 +133,26 @@ TEST_F(Tradeoff, AnUnstableRunIsARowWithItsMessage) {
   EXPECT_EQ(rows[2][column(h, "pareto")], "0");
 }
 
+TEST_F(Tradeoff, ACaseWithASurfaceGetsItsVolumeErrorAndNoFrontPlotsDensity) {
+  const fs::path out = dir_ / "t";
+  // To t = 0.1 s the seed box's column has not reached Martin & Moyce's first point (T = 0.41).
+  const auto r =
+      run(kSph + " bench tradeoff " + (kSource / "cases/seed_box.json").string() +
+          " --set time.end=0.1 --set 'surface={}' --vary time.dt=0.02,0.01 -o " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto rows = parse_csv(slurp(out / "tradeoff.csv"));
+  ASSERT_EQ(rows.size(), 3u);
+  const auto& h = rows[0];
+  for (std::size_t k = 1; k <= 2; ++k) {
+    const std::string e = rows[k][column(h, "surface_volume_error")];
+    ASSERT_NE(e, "") << k;
+    EXPECT_LT(std::abs(std::stod(e)), 0.5) << e;
+    EXPECT_EQ(rows[k][column(h, "front_rms")], "");
+  }
+  EXPECT_NE(slurp(out / "plot_tradeoff.py").find("error_name = \"density_error_max\""),
+            std::string::npos);
+}
+
 TEST_F(Tradeoff, BadVaryExits2NamingItAndWritesNothing) {
   const std::string seed = (kSource / "cases/seed_box.json").string();
   struct Bad {
