@@ -287,16 +287,8 @@ std::string plot_script(const std::string& error_name) {
   s << "# Plots tradeoff.csv (written by sph bench tradeoff): cost against error, Pareto front.\n"
     << "#   python3 plot_tradeoff.py      -> tradeoff.png next to this script\n"
     << "error_name = \"" << error_name << "\"\n"
-    << R"PY(import csv, math, os, sys
-try:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-except ImportError as e:
-    print("matplotlib is not available to " + sys.executable + ": " + str(e), file=sys.stderr)
-    sys.exit(3)
-here = os.path.dirname(os.path.abspath(__file__))
-axis = {"front_rms": "surge-front RMS error vs Martin & Moyce (Z = z/a, T <= 3)",
+    << kPlotPreamble
+    << R"PY(axis = {"front_rms": "surge-front RMS error vs Martin & Moyce (Z = z/a, T <= 3)",
         "density_error_max": "max density error |rho - rho0| / rho0 (bulk particles)"}[error_name]
 pts, bad = [], []
 with open(os.path.join(here, "tradeoff.csv")) as f:

@@ -121,16 +121,8 @@ std::string plot_script(const DamBreakValidation& v) {
   std::ostringstream s;
   s << R"PY(# Plots validation.csv (written by sph validate dam-break) against Martin & Moyce (1952):
 #   python3 plot_validation.py      -> validation.png next to this script
-import csv, os, sys
-try:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-except ImportError as e:
-    print("matplotlib is not available to " + sys.executable + ": " + str(e), file=sys.stderr)
-    sys.exit(3)
-here = os.path.dirname(os.path.abspath(__file__))
-# Martin & Moyce (1952), n^2 = 2, a = 2.25 in: Table 2 (Z against T) and Table 6 (H against tau)
+)PY" << kPlotPreamble
+    << R"PY(# Martin & Moyce (1952), n^2 = 2, a = 2.25 in: Table 2 (Z against T) and Table 6 (H against tau)
 exp_T = )PY"
     << list(zs.x) << "\nexp_Z = " << list(zs.y) << "\nexp_tau = " << list(hs.x)
     << "\nexp_H = " << list(hs.y) << "\nlabel = \"SPH, " << v.particles << " particles, a/"
@@ -210,6 +202,17 @@ int run_python(const std::string& python, const fs::path& script, std::string& p
 }
 
 }  // namespace
+
+const char* const kPlotPreamble = R"PY(import csv, os, sys
+try:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError as e:
+    print("matplotlib is not available to " + sys.executable + ": " + str(e), file=sys.stderr)
+    sys.exit(3)
+here = os.path.dirname(os.path.abspath(__file__))
+)PY";
 
 bool run_plot_script(const fs::path& script, const fs::path& png, std::string& message) {
   std::vector<std::string> pythons;

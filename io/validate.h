@@ -152,6 +152,10 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& settings, const Ru
 // Runs a matplotlib script (that writes png) with python3: the interpreter in $SPH_PYTHON if set,
 // else python3 on the PATH, then /usr/bin/python3. True when png is then a whole PNG file; message
 // says by what, or why not (a partial png is removed). Used by sph validate and sph bench.
+// The opening of such a script: imports csv, os, sys and matplotlib.pyplot as plt (with the Agg
+// backend), exits with status 3 (which run_plot_script reports as "matplotlib is missing") when
+// matplotlib is not there, and sets `here`, the script's folder.
+extern const char* const kPlotPreamble;
 bool run_plot_script(const std::filesystem::path& script, const std::filesystem::path& png,
                      std::string& message);
 
