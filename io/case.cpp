@@ -296,7 +296,10 @@ class Reader {
       const json& e = (*j)[i];
       if (!e.is_object()) fail(k + " must be an object " + kShape);
       EmitterDef d;
-      for (const auto& [name, value] : e.items()) {
+      for (const auto& item : e.items()) {
+        // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+        const std::string name = item.key();
+        const json& value = item.value();
         const std::string f = k + "." + name;
         auto number = [&](double lo, double hi, bool lo_open, const char* unit) {
           if (!value.is_number())

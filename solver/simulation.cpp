@@ -819,13 +819,19 @@ void Simulation::restore_state(const SimulationState& s) {
           " component(s), this simulation's " + std::to_string(mine.components));
   }
   const auto slots = scalar_slots(*this);
-  for (const auto& [name, value] : s.scalars)
+  // (Plain pairs, not structured bindings: clang 14, which builds the fuzzers, cannot capture
+  // a structured binding in a lambda.)
+  for (const auto& scalar : s.scalars) {
+    const std::string& name = scalar.first;
     if (std::none_of(slots.begin(), slots.end(), [&](const auto& q) { return name == q.first; }))
       bad("the state holds a scalar \"" + name + "\" that this simulation does not keep");
-  for (const auto& [name, value] : slots)
+  }
+  for (const auto& slot : slots) {
+    const std::string& name = slot.first;
     if (std::none_of(s.scalars.begin(), s.scalars.end(),
                      [&](const auto& q) { return q.first == name; }))
       bad(std::string("the state lacks the scalar \"") + name + "\"");
+  }
 
   // Into the existing arrays, so references a model holds to its registered fields stay valid.
   particles_.position = p.position;
