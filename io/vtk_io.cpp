@@ -377,6 +377,8 @@ void check_claims(const fs::path& file) {
       compressed += std::min(c, size);  // (so the sum cannot wrap around)
     }
     if (compressed > size - pos) fail("an appended array claims more bytes than the file has");
+    // VTK divides by the block size (a writer never writes 0; found by fuzz_particles: SIGFPE).
+    if (block == 0) fail("an appended array's compressed blocks claim a size of 0");
     // Blocks of `block` bytes, the last one `last` (0: a whole block), uncompressed. VTK
     // allocates one block's buffer whatever the count, even for an empty array (which names
     // the writer's block size, 32 KiB by default): up to 1 MiB passes on its own.

@@ -391,9 +391,15 @@ TEST_F(Cli, ParaViewFindsTheSurfaceClosed) {
     EXPECT_EQ((*it)[1].str(), "0") << surf;
   // view.py opens the whole output in ParaView and renders it.
   const fs::path png = dir_ / "view.png";
-  const Result view =
-      run("SPH_VIEW_SCREENSHOT=" + png.string() + " flock /tmp/sph_pvpython.lock bash " +
-          (tools / "pvpython").string() + " " + (out / "view.py").string());
+  // xvfb-run's X server sometimes is not up when ParaView connects on a loaded machine ("bad X
+  // server connection", seen in CI and by hand): that is the display, not view.py, so it gets
+  // up to three tries; any other failure fails at once.
+  Result view;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    view = run("SPH_VIEW_SCREENSHOT=" + png.string() + " flock /tmp/sph_pvpython.lock bash " +
+               (tools / "pvpython").string() + " " + (out / "view.py").string());
+    if (view.status == 0 || view.out.find("bad X server connection") == std::string::npos) break;
+  }
   EXPECT_EQ(view.status, 0) << view.out;
   EXPECT_GT(fs::exists(png) ? fs::file_size(png) : 0, 10000u) << view.out;
 }
