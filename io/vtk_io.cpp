@@ -282,7 +282,12 @@ void check_claims(const fs::path& file) {
   for (const char* count : {"NumberOfPoints", "NumberOfCells", "NumberOfVerts", "NumberOfLines",
                             "NumberOfStrips", "NumberOfPolys"})
     for (std::size_t at = xml.find(count); at != std::string::npos; at = xml.find(count, at + 1)) {
-      const std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 64), count);
+      std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 64), count);
+      v.erase(0, std::min(v.find_first_not_of(" \t\r\n"), v.size()));
+      // A negative count is taken by VTK as a size (found by fuzz_particles: NumberOfCells="-1"
+      // made the .vtu reader memset -4 bytes).
+      if (!v.empty() && v[0] == '-')
+        fail(std::string(count) + "=\"" + v + "\" is negative: a count must be 0 or more");
       uint64_t n = 0;
       const auto r = std::from_chars(v.data(), v.data() + v.size(), n);
       // A point or a cell takes 4 bytes at least, decompressed.
