@@ -36,7 +36,7 @@ class DiskFull : public ::testing::Test {
 
   // Runs `sph ARGS` (ARGS may use $OUT, the output folder) with OUT on a tmpfs of size_kib KiB,
   // then copies OUT out of the tmpfs to dir_/out for inspection.
-  sph::test::Shell run_on_tmpfs(int size_kib, const std::string& args) {
+  sph::test::Result run_on_tmpfs(int size_kib, const std::string& args) {
     const fs::path disk = dir_ / "disk";
     fs::create_directories(disk);
     const std::string d = sph::test::quoted(disk.string());

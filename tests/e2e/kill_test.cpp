@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "cli_run.h"
 #include "io/case.h"
 #include "io/surface_io.h"
 #include "io/vtk_io.h"
@@ -148,14 +149,7 @@ FolderReport expect_whole(const fs::path& out, const std::string& when) {
 
 class Killed : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("sph_kill_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = sph::test::fresh_test_dir("sph_kill_"); }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;
 };

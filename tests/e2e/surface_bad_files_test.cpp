@@ -24,7 +24,7 @@ const fs::path kSource = SPH_SOURCE_DIR;
 std::map<std::string, std::string> snapshot(const fs::path& folder) {
   std::map<std::string, std::string> out;
   for (const auto& e : fs::recursive_directory_iterator(folder)) {
-    const std::string bytes = e.is_regular_file() ? sph::test::slurp_file(e.path()) : "";
+    const std::string bytes = e.is_regular_file() ? sph::test::slurp(e.path()) : "";
     out[fs::relative(e.path(), folder).string()] =
         e.is_regular_file() ? std::to_string(bytes.size()) + " bytes, hash " +
                                   std::to_string(std::hash<std::string>{}(bytes))
@@ -40,8 +40,8 @@ class SurfaceBadFiles : public ::testing::Test {
     base_ = fs::temp_directory_path() / ("sph_badfiles_" + std::to_string(::getpid()));
     fs::remove_all(base_);
     const auto r =
-        sph::test::shell(kSph + " run " + (kSource / "cases/seed_box.json").string() + " -o " +
-                         (base_ / "run").string() + " --quiet --threads 1 --set time.end=0.1");
+        sph::test::run(kSph + " run " + (kSource / "cases/seed_box.json").string() + " -o " +
+                       (base_ / "run").string() + " --quiet --threads 1 --set time.end=0.1");
     ASSERT_EQ(r.status, 0) << r.out;
   }
   static void TearDownTestSuite() { fs::remove_all(base_); }
@@ -51,8 +51,8 @@ class SurfaceBadFiles : public ::testing::Test {
     fs::remove_all(out_);
     fs::copy(base_ / "run", out_, fs::copy_options::recursive);
   }
-  sph::test::Shell surface(const std::string& extra = "") const {
-    return sph::test::shell(kSph + " surface " + out_.string() + " --threads 1" + extra);
+  sph::test::Result surface(const std::string& extra = "") const {
+    return sph::test::run(kSph + " surface " + out_.string() + " --threads 1" + extra);
   }
   // Status 2, the message names what, and OUT is exactly as before.
   void expect_bad_input_untouched(const std::map<std::string, std::string>& before,
@@ -89,14 +89,14 @@ TEST_F(SurfaceBadFiles, PvdNamingAMissingFile) {
 TEST_F(SurfaceBadFiles, MissingOrMalformedPvd) {
   fs::remove(out_ / "particles.pvd");
   expect_bad_input_untouched(snapshot(out_), {(out_ / "particles.pvd").string()});
-  sph::test::shell("printf '<VTKFile><Collection><DataSet timestep=\"x\" file=\"a.vtp\"/>' > " +
-                   (out_ / "particles.pvd").string());
+  sph::test::run("printf '<VTKFile><Collection><DataSet timestep=\"x\" file=\"a.vtp\"/>' > " +
+                 (out_ / "particles.pvd").string());
   expect_bad_input_untouched(snapshot(out_), {"particles.pvd: DataSet 0", "timestep"});
 }
 
 // A frame whose points are missing passes the cheap checks (it is whole) and is found when it
 // is read: status 2, the message names it, and the surfaces before it are whole and listed.
-void expect_found_when_read(const sph::test::Shell& r, const fs::path& out, const fs::path& bad) {
+void expect_found_when_read(const sph::test::Result& r, const fs::path& out, const fs::path& bad) {
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find(bad.string()), std::string::npos) << r.out;
   const auto entries = sph::test::parse_pvd(out / "surface.pvd");
@@ -108,7 +108,7 @@ void expect_found_when_read(const sph::test::Shell& r, const fs::path& out, cons
 
 TEST_F(SurfaceBadFiles, PieceWithoutItsPoints) {
   const fs::path f = out_ / "particles/000001.vtp";
-  const std::string text = sph::test::slurp_file(f);
+  const std::string text = sph::test::slurp(f);
   const std::size_t a = text.find("<Points>"), b = text.find("</Points>");
   ASSERT_NE(a, std::string::npos);
   std::ofstream(f, std::ios::binary) << text.substr(0, a) + text.substr(b + 9);
@@ -143,7 +143,7 @@ TEST_F(SurfaceBadFiles, CorruptDataFoundWhenReadKeepsTheFramesBefore) {
   // only when frame 1 is read, after frame 0's surface is written. Status 2, the message names
   // the file, frame 0's surface is whole and listed, nothing of frame 1, no temporary file.
   const fs::path f = out_ / "particles/000001.vtp";
-  std::string bytes = sph::test::slurp_file(f);
+  std::string bytes = sph::test::slurp(f);
   const std::size_t data = bytes.find("<AppendedData encoding=\"raw\">");
   ASSERT_NE(data, std::string::npos);
   for (std::size_t i = data + 60; i < bytes.size() - 40; ++i) bytes[i] = char(i * 7);

@@ -25,14 +25,7 @@ namespace {
 
 class Validate : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("sph_e2e_validate_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
-            std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = sph::test::fresh_test_dir("sph_e2e_validate_"); }
   void TearDown() override { fs::remove_all(dir_); }
   fs::path dir_;
 };
