@@ -245,11 +245,67 @@ std::string attribute(const std::string& tag, const std::string& name) {
   return "";
 }
 
+// The bytes of one binary array as VTK's XML parser decodes them: raw from the file, or base64
+// (appended data of encoding="base64", inline arrays of format="binary"). Like VTK's decoder, a
+// group of 4 characters with '=' ends the stream and a character outside the alphabet stops it.
+struct ArrayStream {
+  std::ifstream& in;
+  uint64_t size;   // of the file, bytes
+  uint64_t start;  // file position of the stream's first byte (raw) or character (base64)
+  bool base64;
+  // The most decoded bytes the rest of the file can hold.
+  uint64_t room() const {
+    return size <= start ? 0 : base64 ? (size - start) / 4 * 3 : size - start;
+  }
+  // The file position just after a stream of `bytes` decoded bytes from start.
+  uint64_t end_of(uint64_t bytes) const { return start + (base64 ? (bytes + 2) / 3 * 4 : bytes); }
+  // n bytes from decoded offset `at` into out; false when the file or the stream ends first.
+  bool read(uint64_t at, uint64_t n, unsigned char* out) const {
+    if (n == 0) return true;
+    if (at > room() || n > room() - at) return false;
+    in.clear();
+    if (!base64) {
+      in.seekg(static_cast<std::streamoff>(start + at));
+      in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(n));
+      return uint64_t(in.gcount()) == n;
+    }
+    const uint64_t skip = at % 3, groups = (skip + n + 2) / 3;
+    std::string text(static_cast<std::size_t>(groups * 4), '\0');
+    in.seekg(static_cast<std::streamoff>(start + at / 3 * 4));
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    if (uint64_t(in.gcount()) != text.size()) return false;
+    auto value = [](unsigned char c) -> int {
+      if (c >= 'A' && c <= 'Z') return c - 'A';
+      if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+      if (c >= '0' && c <= '9') return c - '0' + 52;
+      if (c == '+') return 62;
+      if (c == '/') return 63;
+      if (c == '=') return 0;
+      return -1;
+    };
+    uint64_t got = 0, pos = 0;  // bytes written, decoded bytes seen
+    for (uint64_t g = 0; g < groups && got < n; ++g) {
+      int d[4];
+      for (int k = 0; k < 4; ++k)
+        if ((d[k] = value(static_cast<unsigned char>(text[g * 4 + k]))) < 0) return false;
+      const unsigned char b[3] = {static_cast<unsigned char>(d[0] << 2 | d[1] >> 4),
+                                  static_cast<unsigned char>((d[1] & 15) << 4 | d[2] >> 2),
+                                  static_cast<unsigned char>((d[2] & 3) << 6 | d[3])};
+      const int count = text[g * 4 + 2] == '=' ? 1 : text[g * 4 + 3] == '=' ? 2 : 3;
+      for (int k = 0; k < count && got < n; ++k, ++pos)
+        if (pos >= skip) out[got++] = b[k];
+      if (count < 3) break;
+    }
+    return got == n;
+  }
+};
+
 // VTK's XML readers allocate what a file's headers claim (point and cell counts, compressed
 // block sizes) before reading the data, so a corrupt header asks for terabytes and the process
-// dies of it. Check every claim against what the file's size allows first. Covers raw appended
-// data (what write_xml_atomic writes) and counts in general; base64 data is left to VTK, and
-// read_xml turns an allocation that fails there into a BadFileError.
+// dies of it. Check every claim against what the file's size allows first. Covers the
+// counts, ASCII offsets, and the headers of binary arrays, raw or base64, appended or inline, and
+// the offsets of uncompressed ones; compressed offsets are not decompressed here (read_xml turns
+// an allocation that fails there into a BadFileError). Only the first MiB of XML is looked at.
 void check_claims(const fs::path& file) {
   const auto fail = [&](const std::string& what) {
     throw BadFileError(file.string() + ": " + what + " (corrupt?)");
@@ -323,78 +379,111 @@ void check_claims(const fs::path& file) {
     }
   }
 
-  if (underscore == std::string::npos || attribute(xml.substr(appended, 64), "encoding") != "raw")
-    return;
-  const uint64_t data = underscore + 1;
+  // Binary arrays: appended data (raw or base64) and inline arrays of format="binary" (base64).
   const int word = attribute(root_tag, "header_type") == "UInt64" ? 8 : 4;
   const bool big_endian = attribute(root_tag, "byte_order") == "BigEndian";
-  auto read_word_at = [&](uint64_t pos, int bytes) -> uint64_t {
-    if (pos + bytes > size) fail("an appended array's header runs past the end of the file");
-    unsigned char b[8] = {};
-    in.clear();
-    in.seekg(static_cast<std::streamoff>(pos));
-    in.read(reinterpret_cast<char*>(b), bytes);
+  auto word_at = [&](const unsigned char* b) {
     uint64_t v = 0;
-    for (int k = 0; k < bytes; ++k) v = v << 8 | b[big_endian ? k : bytes - 1 - k];
+    for (int k = 0; k < word; ++k) v = v << 8 | b[big_endian ? k : word - 1 - k];
     return v;
   };
-  auto read_word = [&](uint64_t pos) { return read_word_at(pos, word); };
+  // One array's bytes from file position `start` on, as VTK's parser decodes them.
+  auto check_array = [&](uint64_t start, bool base64, const std::string& tag) {
+    const ArrayStream s{in, size, start, base64};
+    const char* where = base64 ? "a base64 array" : "an appended array";
+    unsigned char head[24];
+    if (ratio == 1) {
+      // The byte count, then the data, in one stream. A header the file cuts short, or base64
+      // that is not, fails VTK's read too (it reads no further).
+      if (!s.read(0, word, head)) {
+        if (!base64) fail(std::string(where) + "'s header runs past the end of the file");
+        return;
+      }
+      const uint64_t bytes = word_at(head);
+      if (bytes > s.room() - word)
+        fail(std::string(where) + " claims more bytes than the file has");
+      // The last of a cell array's offsets (uncompressed data is readable here; compressed is not).
+      const std::string type = attribute(tag, "type");
+      const uint64_t width = type == "Int64" || type == "UInt64"   ? 8
+                             : type == "Int32" || type == "UInt32" ? 4
+                                                                   : 0;
+      if (attribute(tag, "Name") != "offsets" || width == 0) return;
+      std::vector<unsigned char> raw(static_cast<std::size_t>(bytes));
+      if (!s.read(word, bytes, raw.data())) return;
+      for (std::size_t k = 0; k + width <= raw.size(); k += width) {
+        uint64_t entry = 0;
+        for (uint64_t j = 0; j < width; ++j)
+          entry = entry << 8 | raw[k + (big_endian ? j : width - 1 - j)];
+        check_offset(width == 8
+                         ? static_cast<int64_t>(entry)
+                         : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(entry))),
+                     4);
+      }
+      return;
+    }
+    // Compressed: blocks, block size, last block's size, each block's compressed size; then
+    // the blocks (in base64, the header and the blocks are encoded apart).
+    if (!s.read(0, 3 * word, head)) {
+      if (!base64) fail(std::string(where) + "'s header runs past the end of the file");
+      return;
+    }
+    const uint64_t blocks = word_at(head), block = word_at(head + word),
+                   last = word_at(head + 2 * word);
+    if (blocks > (s.room() - std::min<uint64_t>(s.room(), 3 * word)) / word)
+      fail(std::string(where) + " claims too many blocks");
+    std::vector<unsigned char> sizes(static_cast<std::size_t>(blocks * word));
+    if (!s.read(3 * word, blocks * word, sizes.data())) {
+      if (!base64) fail(std::string(where) + "'s header runs past the end of the file");
+      return;
+    }
+    const uint64_t header = (3 + blocks) * word;
+    const ArrayStream data{in, size, base64 ? s.end_of(header) : start + header, base64};
+    uint64_t compressed = 0;
+    for (uint64_t k = 0; k < blocks && compressed <= size; ++k)
+      compressed += std::min(word_at(sizes.data() + k * word), size);  // (cannot wrap around)
+    if (compressed > data.room()) fail(std::string(where) + " claims more bytes than the file has");
+    // VTK divides by the block size (a writer never writes 0; found by fuzz_particles: SIGFPE).
+    if (block == 0) fail(std::string(where) + "'s compressed blocks claim a size of 0");
+    // Blocks of `block` bytes, the last one `last` (0: a whole block), uncompressed. VTK
+    // allocates one block's buffer whatever the count, even for an empty array (which names
+    // the writer's block size, 32 KiB by default): up to 1 MiB passes on its own.
+    const uint64_t limit = ratio * compressed + 4096 * blocks;
+    if (block > std::max<uint64_t>(uint64_t(1) << 20, limit))
+      fail(std::string(where) + "'s blocks claim more than its data can hold");
+    if (blocks > 0) {
+      const uint64_t full = blocks - 1, tail = last ? last : block;
+      if (tail > block || (full > 0 && block > limit / full) || full * block + tail > limit)
+        fail(std::string(where) + "'s blocks claim more than its data can hold");
+    }
+  };
+
+  // Inline binary arrays: base64 from the first character after the tag that is not white space
+  // (where VTK's parser starts).
+  for (std::size_t at = xml.find("<DataArray"); at != std::string::npos;
+       at = xml.find("<DataArray", at + 1)) {
+    const std::size_t end = xml.find('>', at);
+    if (end == std::string::npos) break;
+    const std::string tag = xml.substr(at, end - at);
+    if (attribute(tag, "format") != "binary" || (end > 0 && xml[end - 1] == '/')) continue;
+    const std::size_t first = xml.find_first_not_of(" \t\r\n", end + 1);
+    if (first == std::string::npos || xml[first] == '<') continue;
+    check_array(first, true, tag);
+  }
+
+  if (underscore == std::string::npos) return;
+  // VTK reads appended data as raw only for encoding="raw"; anything else, none included, is
+  // base64 to it (found by fuzz_particles: a mangled encoding attribute skipped these checks).
+  const std::string tag_text = xml.substr(appended, xml.find('>', appended) - appended);
+  const bool base64 = attribute(tag_text, "encoding") != "raw";
+  const uint64_t data = underscore + 1;
   for (std::size_t at = xml.find("offset=\""); at != std::string::npos;
        at = xml.find("offset=\"", at + 1)) {
     const std::string v = attribute(xml.substr(at > 0 ? at - 1 : 0, 48), "offset");
     uint64_t offset = 0;
     const auto r = std::from_chars(v.data(), v.data() + v.size(), offset);
     if (r.ec != std::errc() || offset > size - data) fail("offset=\"" + v + "\" is past the end");
-    const uint64_t pos = data + offset;
-    if (ratio == 1) {
-      const uint64_t bytes = read_word(pos);
-      if (bytes > size - pos - word) fail("an appended array claims more bytes than the file has");
-      // The last of a cell array's offsets (raw data is readable here; compressed is not).
-      const std::size_t tag = xml.rfind('<', at);
-      const std::string t = tag == std::string::npos ? "" : xml.substr(tag, at - tag);
-      const std::string type = attribute(t, "type");
-      const uint64_t width = type == "Int64" || type == "UInt64"   ? 8
-                             : type == "Int32" || type == "UInt32" ? 4
-                                                                   : 0;
-      if (attribute(t, "Name") == "offsets" && width) {
-        std::vector<unsigned char> raw(static_cast<std::size_t>(bytes));
-        in.clear();
-        in.seekg(static_cast<std::streamoff>(pos + word));
-        in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(bytes));
-        for (std::size_t k = 0; k + width <= raw.size(); k += width) {
-          uint64_t entry = 0;
-          for (uint64_t j = 0; j < width; ++j)
-            entry = entry << 8 | raw[k + (big_endian ? j : width - 1 - j)];
-          check_offset(
-              width == 8 ? static_cast<int64_t>(entry)
-                         : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(entry))),
-              4);
-        }
-      }
-      continue;
-    }
-    const uint64_t blocks = read_word(pos), block = read_word(pos + word),
-                   last = read_word(pos + 2 * word);
-    if (blocks > (size - pos) / word) fail("an appended array claims too many blocks");
-    uint64_t compressed = 0;
-    for (uint64_t k = 0; k < blocks && compressed <= size - pos; ++k) {
-      const uint64_t c = read_word(pos + (3 + k) * word);
-      compressed += std::min(c, size);  // (so the sum cannot wrap around)
-    }
-    if (compressed > size - pos) fail("an appended array claims more bytes than the file has");
-    // VTK divides by the block size (a writer never writes 0; found by fuzz_particles: SIGFPE).
-    if (block == 0) fail("an appended array's compressed blocks claim a size of 0");
-    // Blocks of `block` bytes, the last one `last` (0: a whole block), uncompressed. VTK
-    // allocates one block's buffer whatever the count, even for an empty array (which names
-    // the writer's block size, 32 KiB by default): up to 1 MiB passes on its own.
-    const uint64_t limit = ratio * compressed + 4096 * blocks;
-    if (block > std::max<uint64_t>(uint64_t(1) << 20, limit))
-      fail("an appended array's blocks claim more than its data can hold");
-    if (blocks > 0) {
-      const uint64_t full = blocks - 1, tail = last ? last : block;
-      if (tail > block || (full > 0 && block > limit / full) || full * block + tail > limit)
-        fail("an appended array's blocks claim more than its data can hold");
-    }
+    const std::size_t tag = xml.rfind('<', at);
+    check_array(data + offset, base64, tag == std::string::npos ? "" : xml.substr(tag, at - tag));
   }
 }
 

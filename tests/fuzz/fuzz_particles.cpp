@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "fuzz_input.h"
@@ -53,11 +52,8 @@ void read_as(const char* name, const uint8_t* data, std::size_t size) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
-  // Base64 data (inline "binary" arrays, base64 appended data) is VTK's alone: its headers are
-  // not checked before VTK allocates what they claim (see check_claims in io/vtk_io.cpp), so a
-  // random one asks for terabytes. sph writes raw appended data; ParaView reads both.
-  const std::string_view text(reinterpret_cast<const char*>(data), size);
-  if (text.find("base64") != text.npos || text.find("\"binary\"") != text.npos) return -1;
+  // Every encoding VTK reads: ASCII, raw appended (what sph writes), base64 appended and inline
+  // "binary" arrays, compressed or not (check_claims in io/vtk_io.cpp decodes base64 headers).
   read_as("input.vtp", data, size);
   read_as("input.vtu", data, size);
   return 0;

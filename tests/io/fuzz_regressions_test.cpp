@@ -2,6 +2,10 @@
 // fuzzing them showed would, each now a clear error of the reader's own type. One test per
 // finding; the comment says what used to happen.
 #include <gtest/gtest.h>
+#include <vtkNew.h>
+#include <vtkPolyData.h>
+#include <vtkXMLPolyDataReader.h>
+#include <vtkXMLPolyDataWriter.h>
 
 #include <cstring>
 #include <limits>
@@ -198,6 +202,121 @@ TEST(FuzzRegressions, HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
   EXPECT_NE(read_error(dir / "bad.vtp").find("NumberOfPoints=\"99999999999999"), std::string::npos);
   // The unpatched file still reads.
   EXPECT_EQ(read_particles(dir / "good.vtp").size(), 10u);
+}
+
+// Base64, as VTK writes it.
+std::string to_base64(const std::string& bytes) {
+  static const char* abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
+    uint32_t v = 0;
+    for (std::size_t k = 0; k < 3; ++k)
+      v = v << 8 | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
+    for (std::size_t k = 0; k < 4; ++k) out += k <= n ? abc[v >> (18 - 6 * k) & 63] : '=';
+  }
+  return out;
+}
+std::string from_base64(const std::string& text) {
+  std::string out;
+  for (std::size_t i = 0; i + 4 <= text.size(); i += 4) {
+    uint32_t v = 0;
+    int n = 3;
+    for (int k = 0; k < 4; ++k) {
+      const char c = text[i + k];
+      const uint32_t d = c >= 'A' && c <= 'Z'   ? c - 'A'
+                         : c >= 'a' && c <= 'z' ? c - 'a' + 26
+                         : c >= '0' && c <= '9' ? c - '0' + 52
+                         : c == '+'             ? 62
+                         : c == '/'             ? 63
+                                                : 0;
+      if (c == '=') n = std::min(n, k - 1);
+      v = v << 6 | d;
+    }
+    for (int k = 0; k < n; ++k) out += char(v >> (16 - 8 * k) & 0xff);
+  }
+  return out;
+}
+
+// An sph particle file written again by VTK's own writer as base64: inline ("binary" arrays) or
+// appended with encoding="base64", zlib-compressed or not, with UInt64 headers.
+void write_base64(const std::filesystem::path& from, const std::filesystem::path& to,
+                  bool inline_arrays, bool compress) {
+  vtkNew<vtkXMLPolyDataReader> r;
+  r->SetFileName(from.c_str());
+  r->Update();
+  vtkNew<vtkXMLPolyDataWriter> w;
+  w->SetInputData(r->GetOutput());
+  w->SetFileName(to.c_str());
+  if (inline_arrays)
+    w->SetDataModeToBinary();
+  else
+    w->SetDataModeToAppended();
+  w->EncodeAppendedDataOn();
+  w->SetHeaderTypeToUInt64();
+  if (compress)
+    w->SetCompressorTypeToZLib();
+  else
+    w->SetCompressorTypeToNone();
+  ASSERT_EQ(w->Write(), 1);
+}
+
+TEST(FuzzRegressions, Base64HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
+  // The headers of base64 arrays were left to VTK, which allocates what they claim (so
+  // fuzz_particles skipped base64 input): they are now decoded and checked like raw ones.
+  test::TempDir dir("base64");
+  write_particles(some_particles(10), dir / "raw.vtp", ParticleFormat::Vtp, false);
+  for (const bool inline_arrays : {true, false})
+    for (const bool compress : {true, false}) {
+      SCOPED_TRACE(std::string(inline_arrays ? "inline" : "appended") +
+                   (compress ? ", zlib" : ", uncompressed"));
+      write_base64(dir / "raw.vtp", dir / "good.vtp", inline_arrays, compress);
+      const std::string good = test::read_bytes(dir / "good.vtp");
+      ASSERT_EQ(good.find("encoding=\"raw\""), std::string::npos);
+      // It reads, the same points as the raw file.
+      const Particles a = read_particles(dir / "raw.vtp"), b = read_particles(dir / "good.vtp");
+      ASSERT_EQ(b.size(), 10u);
+      for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a.position[i], b.position[i]);
+      // The first array's base64: inline after its tag, appended after the marker.
+      const std::size_t start =
+          inline_arrays ? good.find_first_not_of(" \t\r\n",
+                                                 good.find('>', good.find("format=\"binary\"")) + 1)
+                        : good.find('_', good.find("<AppendedData")) + 1;
+      // Its header's words (UInt64), patched: decoded, changed and encoded again in place.
+      auto patched = [&](int word, uint64_t value) {
+        std::string bad = good;
+        const std::size_t chars = compress ? 32 : 12;  // 24 bytes apart, or 8 bytes within 9
+        std::string head = from_base64(bad.substr(start, chars));
+        for (int k = 0; k < 8; ++k) head[8 * word + k] = char(value >> (8 * k) & 0xff);
+        bad.replace(start, chars, to_base64(head));
+        test::write_bytes(dir / "bad.vtp", bad);
+        return dir / "bad.vtp";
+      };
+      if (compress) {
+        EXPECT_NE(read_error(patched(0, uint64_t(1) << 40)).find("too many blocks"),
+                  std::string::npos);
+        EXPECT_NE(read_error(patched(1, uint64_t(1) << 50)).find("blocks claim more"),
+                  std::string::npos);
+        EXPECT_NE(read_error(patched(1, 0)).find("a size of 0"), std::string::npos);
+        EXPECT_NE(read_error(patched(2, uint64_t(1) << 60)).find("blocks claim more"),
+                  std::string::npos);
+      } else {
+        EXPECT_NE(read_error(patched(0, uint64_t(1) << 60)).find("claims more bytes"),
+                  std::string::npos);
+      }
+      if (!inline_arrays) {
+        // fuzz_particles: VTK reads appended data as base64 unless encoding="raw", so with the
+        // attribute mangled ("encoditimestep") the headers went unchecked.
+        std::string mangled = test::read_bytes(patched(0, uint64_t(1) << 60));
+        mangled.replace(mangled.find("encoding=\"base64\""), 17, "encoditimestep=\"\"");
+        test::write_bytes(dir / "bad.vtp", mangled);
+        EXPECT_NE(
+            read_error(dir / "bad.vtp").find(compress ? "too many blocks" : "claims more bytes"),
+            std::string::npos);
+      }
+      // The unpatched file still reads.
+      EXPECT_EQ(read_particles(dir / "good.vtp").size(), 10u);
+    }
 }
 
 TEST(FuzzRegressions, CellOffsetsClaimingMoreThanTheFileHoldsAreBadFiles) {
