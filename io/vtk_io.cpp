@@ -21,6 +21,7 @@
 #include <vtkXMLPolyDataWriter.h>
 #include <vtkXMLUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridWriter.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cctype>
@@ -304,8 +305,8 @@ struct ArrayStream {
 // block sizes) before reading the data, so a corrupt header asks for terabytes and the process
 // dies of it. Check every claim against what the file's size allows first. Covers the
 // counts, ASCII offsets, and the headers of binary arrays, raw or base64, appended or inline, and
-// the offsets of uncompressed ones; compressed offsets are not decompressed here (read_xml turns
-// an allocation that fails there into a BadFileError). Only the first MiB of XML is looked at.
+// the offsets of uncompressed and zlib-compressed ones (not LZ4's or LZMA's: read_xml turns an
+// allocation that fails there into a BadFileError). Only the first MiB of XML is looked at.
 void check_claims(const fs::path& file) {
   const auto fail = [&](const std::string& what) {
     throw BadFileError(file.string() + ": " + what + " (corrupt?)");
@@ -392,6 +393,23 @@ void check_claims(const fs::path& file) {
     const ArrayStream s{in, size, start, base64};
     const char* where = base64 ? "a base64 array" : "an appended array";
     unsigned char head[24];
+    // A cell array's offsets: VTK allocates the connectivity its last one names.
+    const std::string type = attribute(tag, "type");
+    const uint64_t width = attribute(tag, "Name") != "offsets"   ? 0
+                           : type == "Int64" || type == "UInt64" ? 8
+                           : type == "Int32" || type == "UInt32" ? 4
+                                                                 : 0;
+    auto check_entries = [&](const unsigned char* raw, std::size_t bytes) {
+      for (std::size_t k = 0; k + width <= bytes; k += width) {
+        uint64_t entry = 0;
+        for (uint64_t j = 0; j < width; ++j)
+          entry = entry << 8 | raw[k + (big_endian ? j : width - 1 - j)];
+        check_offset(width == 8
+                         ? static_cast<int64_t>(entry)
+                         : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(entry))),
+                     4);
+      }
+    };
     if (ratio == 1) {
       // The byte count, then the data, in one stream. A header the file cuts short, or base64
       // that is not, fails VTK's read too (it reads no further).
@@ -402,23 +420,9 @@ void check_claims(const fs::path& file) {
       const uint64_t bytes = word_at(head);
       if (bytes > s.room() - word)
         fail(std::string(where) + " claims more bytes than the file has");
-      // The last of a cell array's offsets (uncompressed data is readable here; compressed is not).
-      const std::string type = attribute(tag, "type");
-      const uint64_t width = type == "Int64" || type == "UInt64"   ? 8
-                             : type == "Int32" || type == "UInt32" ? 4
-                                                                   : 0;
-      if (attribute(tag, "Name") != "offsets" || width == 0) return;
+      if (width == 0) return;
       std::vector<unsigned char> raw(static_cast<std::size_t>(bytes));
-      if (!s.read(word, bytes, raw.data())) return;
-      for (std::size_t k = 0; k + width <= raw.size(); k += width) {
-        uint64_t entry = 0;
-        for (uint64_t j = 0; j < width; ++j)
-          entry = entry << 8 | raw[k + (big_endian ? j : width - 1 - j)];
-        check_offset(width == 8
-                         ? static_cast<int64_t>(entry)
-                         : static_cast<int64_t>(static_cast<int32_t>(static_cast<uint32_t>(entry))),
-                     4);
-      }
+      if (s.read(word, bytes, raw.data())) check_entries(raw.data(), raw.size());
       return;
     }
     // Compressed: blocks, block size, last block's size, each block's compressed size; then
@@ -454,6 +458,23 @@ void check_claims(const fs::path& file) {
       const uint64_t full = blocks - 1, tail = last ? last : block;
       if (tail > block || (full > 0 && block > limit / full) || full * block + tail > limit)
         fail(std::string(where) + "'s blocks claim more than its data can hold");
+    }
+    // Compressed offsets, zlib's (VTK's default; LZ4 and LZMA ones are not looked into): each
+    // block inflated on its own, as VTK does. A block that does not inflate fails VTK's read too.
+    if (width == 0 || compressor != "vtkZLibDataCompressor") return;
+    std::vector<unsigned char> packed, plain;
+    uint64_t at = 0;
+    for (uint64_t k = 0; k < blocks; ++k) {
+      const uint64_t c = word_at(sizes.data() + k * word);
+      const uint64_t want = k + 1 < blocks || last == 0 ? block : last;
+      packed.resize(static_cast<std::size_t>(c));
+      plain.resize(static_cast<std::size_t>(want));
+      if (!data.read(at, c, packed.data())) return;
+      at += c;
+      uLongf got = static_cast<uLongf>(want);
+      if (uncompress(plain.data(), &got, packed.data(), static_cast<uLong>(c)) != Z_OK) return;
+      // (entries never straddle blocks: a block is a whole number of words)
+      check_entries(plain.data(), static_cast<std::size_t>(got));
     }
   };
 

@@ -15,6 +15,7 @@ function(sph_test_folder folder)
 endfunction()
 
 sph_test_folder(solver sph::solver)
-sph_test_folder(io sph::io ${VTK_LIBRARIES})
+find_package(ZLIB REQUIRED)  # io: compressed files built by hand
+sph_test_folder(io sph::io ZLIB::ZLIB ${VTK_LIBRARIES})
 sph_test_folder(surface sph::surface sph::io ${VTK_LIBRARIES})
 sph_test_folder(e2e sph::io ${VTK_LIBRARIES})

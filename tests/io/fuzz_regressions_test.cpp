@@ -6,6 +6,7 @@
 #include <vtkPolyData.h>
 #include <vtkXMLPolyDataReader.h>
 #include <vtkXMLPolyDataWriter.h>
+#include <zlib.h>
 
 #include <cstring>
 #include <limits>
@@ -360,6 +361,43 @@ TEST(FuzzRegressions, CellOffsetsClaimingMoreThanTheFileHoldsAreBadFiles) {
       "<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">1 1</DataArray>"
       "</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
   EXPECT_NE(read_error(dir / "bad.vtu").find("offsets reach 99999999999"), std::string::npos);
+}
+
+TEST(FuzzRegressions, CompressedCellOffsetsAreInflatedAndChecked) {
+  // Read review while fuzzing: the offsets of a compressed cell array were not looked at, so a
+  // zlib block saying 2^40 made VTK allocate that much connectivity. check_claims inflates them.
+  test::TempDir dir("zoffsets");
+  auto vtu = [&](int64_t last_offset) {
+    // Two vertex cells; the offsets Int64, zlib, one block, raw appended with UInt64 headers.
+    const int64_t offsets[2] = {1, last_offset};
+    std::string plain(reinterpret_cast<const char*>(offsets), sizeof offsets);
+    std::string packed(compressBound(uLong(plain.size())), '\0');
+    uLongf packed_size = uLongf(packed.size());
+    EXPECT_EQ(compress(reinterpret_cast<Bytef*>(packed.data()), &packed_size,
+                       reinterpret_cast<const Bytef*>(plain.data()), uLong(plain.size())),
+              Z_OK);
+    packed.resize(packed_size);
+    std::string header;
+    for (const uint64_t w :
+         {uint64_t(1), uint64_t(plain.size()), uint64_t(plain.size()), uint64_t(packed.size())})
+      header.append(reinterpret_cast<const char*>(&w), 8);
+    return "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" "
+           "byte_order=\"LittleEndian\" header_type=\"UInt64\" "
+           "compressor=\"vtkZLibDataCompressor\">\n<UnstructuredGrid>\n<Piece "
+           "NumberOfPoints=\"2\" NumberOfCells=\"2\">\n<Points><DataArray type=\"Float32\" "
+           "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 1 1</DataArray></Points>\n"
+           "<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1"
+           "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"appended\" "
+           "offset=\"0\"/><DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">1 1"
+           "</DataArray></Cells>\n</Piece>\n</UnstructuredGrid>\n<AppendedData "
+           "encoding=\"raw\">\n_" +
+           header + packed + "\n</AppendedData>\n</VTKFile>\n";
+  };
+  test::write_bytes(dir / "good.vtu", vtu(2));
+  EXPECT_EQ(read_particles(dir / "good.vtu").size(), 2u);
+  test::write_bytes(dir / "bad.vtu", vtu(int64_t(1) << 40));
+  const std::string why = read_error(dir / "bad.vtu");
+  EXPECT_NE(why.find("offsets reach 1099511627776"), std::string::npos) << why;
 }
 
 TEST(FuzzRegressions, AppendedDataStartsWhereVtkSaysNotAtTheUnderscore) {
