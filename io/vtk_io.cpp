@@ -454,6 +454,11 @@ void check_claims(const fs::path& file) {
     const uint64_t limit = ratio * compressed + 4096 * blocks;
     if (block > std::max<uint64_t>(uint64_t(1) << 20, limit))
       fail(std::string(where) + "'s blocks claim more than its data can hold");
+    // No blocks but a partial last one: VTK's total size wraps around below zero, and it reads
+    // block 0 of none (found by fuzz_particles, seed 10: a null dereference in ReadBlock).
+    if (blocks == 0 && last != 0)
+      fail(std::string(where) + " claims a last block of " + std::to_string(last) +
+           " bytes but no blocks");
     if (blocks > 0) {
       const uint64_t full = blocks - 1, tail = last ? last : block;
       if (tail > block || (full > 0 && block > limit / full) || full * block + tail > limit)

@@ -192,6 +192,15 @@ TEST(FuzzRegressions, HeadersClaimingMoreThanTheFileHoldsAreBadFiles) {
   // 2^60, and VTK allocates one block's buffer even for no blocks.
   EXPECT_NE(read_error(patched(data + 8, uint64_t(1) << 60)).find("blocks claim more"),
             std::string::npos);
+  // fuzz_particles (seed 10): no blocks but a last block's size, and VTK read block 0 of none
+  // (a null dereference).
+  {
+    std::string nb = test::read_bytes(patched(data, 0));
+    for (int k = 0; k < 8; ++k) nb[data + 16 + k] = char(k == 0 ? 5 : 0);
+    test::write_bytes(dir / "bad.vtp", nb);
+    EXPECT_NE(read_error(dir / "bad.vtp").find("a last block of 5 bytes but no blocks"),
+              std::string::npos);
+  }
   // A point count far beyond what the bytes could decompress to (the header has room: VTK pads).
   std::string b = good;
   const std::size_t n = b.find("NumberOfPoints=\"10\"") + 16;
