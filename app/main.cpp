@@ -106,6 +106,7 @@ sph::io::RunOptions run_options(const std::string& out, int threads, bool quiet)
   o.threads = threads;
   o.progress = !quiet && isatty(STDOUT_FILENO);
   o.console = quiet ? nullptr : &std::cout;
+  o.warnings = &std::cerr;  // with --quiet too: a script's log should show them
   o.version = SPH_VERSION;
   o.stop = &g_stop;
   struct sigaction sa {};
@@ -356,7 +357,8 @@ int main(int argc, char** argv) {
   run->add_option("--threads", threads, "OpenMP threads")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
-  run->add_flag("--quiet", quiet, "print nothing but errors (the log still gets everything)");
+  run->add_flag("--quiet", quiet,
+                "print nothing but warnings and errors, on stderr (the log still gets everything)");
   CLI::Option* force_opt =
       run->add_flag("--force", force, "write into a folder that holds another case's output");
   run->add_option("--resume", resume,

@@ -137,11 +137,11 @@ void describe(V& v, Case& c) {
   // trades); validate() adds the checks between them.
   if (v.section("surface", c.surface_enabled)) {
     SurfaceDef& f = c.surface;
-    v.number("surface.cell_size", f.cell_size, "s", Range{0.05, 3},
+    v.number("surface.cell_size", f.cell_size, "spacings", Range{0.05, 3},
              "grid cell edge; halving it: ~4x triangles, ~8x work");
-    v.number("surface.kernel_radius", f.kernel_radius, "s", Range{1.5, 6},
+    v.number("surface.kernel_radius", f.kernel_radius, "spacings", Range{1.5, 6},
              "support of the field's kernel; larger is smoother");
-    v.number("surface.isolated_kernel_radius", f.isolated_kernel_radius, "s", Range{0.5, 6},
+    v.number("surface.isolated_kernel_radius", f.isolated_kernel_radius, "spacings", Range{0.5, 6},
              "kernel of a particle with no neighbours (drops)");
     v.number("surface.iso", f.iso, "1", Range{0, 1, true, true},
              "level of the volume fraction where the surface lies");

@@ -38,8 +38,8 @@ inline constexpr uint32_t kCheckpointVersion = 1;
 
 struct Checkpoint {
   std::string case_json;  // resolved_json() of the case, without provenance: its identity
-  std::size_t frame = 0;  // the frame written just before the checkpoint
-  double frame_time = 0;  // s
+  std::size_t frame = 0;  // the frame written last before the checkpoint
+  double frame_time = 0;  // that frame's time, s (the state's may be later: a stop between frames)
   SimulationState state;
 };
 

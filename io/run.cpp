@@ -32,9 +32,18 @@ namespace {
 // Everything the run prints goes to the console (if any) and to OUT/log.txt.
 class Log {
  public:
-  Log(const fs::path& file, std::ostream* console, bool append = false)
-      : file_(file, append ? std::ios::app : std::ios::trunc), console_(console) {
+  Log(const fs::path& file, std::ostream* console, std::ostream* warnings, bool append = false)
+      : file_(file, append ? std::ios::app : std::ios::trunc),
+        console_(console),
+        warnings_(warnings) {
     if (!file_) throw IoError(file.string() + ": cannot write the log (folder not writable?)");
+  }
+  // "warning: s", to the log and to the warnings stream (stderr: shown with --quiet too).
+  void warning(const std::string& s) {
+    if (console_ && progress_shown_) *console_ << "\r\033[K" << std::flush;
+    progress_shown_ = false;
+    if (warnings_) *warnings_ << "warning: " << s << "\n" << std::flush;
+    file_ << "warning: " << s << "\n" << std::flush;
   }
   void line(const std::string& s) {
     if (console_) {
@@ -59,6 +68,7 @@ class Log {
  private:
   std::ofstream file_;
   std::ostream* console_;
+  std::ostream* warnings_;
   bool progress_shown_ = false;
 };
 
@@ -388,7 +398,7 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
       write_particles(samples, o.out / "obstacles.vtp", ParticleFormat::Vtp, c.output.compress);
     }
   }
-  Log log(o.out / "log.txt", o.console, resume != nullptr);
+  Log log(o.out / "log.txt", o.console, o.warnings, resume != nullptr);
   const bool vtu = c.output.format == "vtu";
   const std::string ext = vtu ? "vtu" : "vtp";
   const ParticleFormat fmt = vtu ? ParticleFormat::Vtu : ParticleFormat::Vtp;
@@ -417,16 +427,22 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
     log.line("");
     log.line("sph " + o.version + ": resuming case " + c.scene.name + " in " + o.out.string() +
              " from " + resume->file.string() + " (frame " + std::to_string(k.frame) +
-             ", t = " + fixed(k.frame_time, 4) + " s, step " + std::to_string(k.state.steps) + ")");
-    for (const std::string& w : resume->warnings) log.file_only("warning: " + w);
+             ", t = " + fixed(k.state.time, 4) + " s, step " + std::to_string(k.state.steps) + ")");
+    for (const std::string& w : resume->warnings) log.file_only("warning: " + w);  // (said)
   } else {
     log.line("sph " + o.version + ": case " + c.scene.name + " (" + c.source.string() + ") -> " +
              o.out.string());
   }
   rep.particles = sim.particles().size();
-  log.line(std::to_string(rep.particles) + " particles, h = " +
-           fixed(c.scene.particles.support_radius, 4) + " m, dt = " + fixed(dt, 6) + " s, " +
-           std::to_string(times.size()) + " frames to t = " + fixed(times.back(), 3) + " s, " +
+  auto general = [](double x) {
+    std::ostringstream t;
+    t << std::setprecision(4) << x;
+    return t.str();
+  };
+  log.line(std::to_string(rep.particles) +
+           " particles, h = " + fixed(c.scene.particles.support_radius, 4) + " m, " +
+           (c.scene.time.adaptive ? "adaptive dt <= " : "dt = ") + general(dt) + " s, frames 0.." +
+           std::to_string(times.size() - 1) + " to t = " + fixed(times.back(), 3) + " s, " +
            std::to_string(o.threads) + " thread(s)");
 
   auto write_frame = [&](std::size_t k, double t) {
@@ -461,8 +477,9 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
   // After frame k: every checkpoint_every-th frame and the last, keeping the newest two, so a
   // kill while one is written leaves the one before.
   const std::size_t every = static_cast<std::size_t>(c.output.checkpoint_every);
-  auto write_checkpoint_after = [&](std::size_t k) {
-    if (every == 0 || (k % every != 0 && k + 1 != times.size())) return;
+  // The step of the newest checkpoint's state.
+  int64_t checkpointed_step = resume ? resume->checkpoint.state.steps : -1;
+  auto write_checkpoint_now = [&](std::size_t k) {
     const auto t0 = Clock::now();
     Checkpoint ck;
     ck.case_json = identity;
@@ -476,7 +493,12 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
       fs::remove(checkpoint_file(o.out, checkpoints.front()), ec);
       checkpoints.erase(checkpoints.begin());
     }
+    checkpointed_step = sim.steps();
     rep.checkpoint_seconds += since(t0);
+  };
+  auto write_checkpoint_after = [&](std::size_t k) {
+    if (every == 0 || (k % every != 0 && k + 1 != times.size())) return;
+    write_checkpoint_now(k);
   };
 
   if (stale)
@@ -493,11 +515,19 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
     // Step 0's densities and pressures belong in frame 0.
     sim.evaluate();
     const StepLimits lim = sim.limits();
-    if (dt > lim.min())
-      log.line("warning: time.dt = " + std::to_string(dt) + " s exceeds the " + lim.limiting() +
-               " limit " + std::to_string(lim.min()) +
-               " s at t = 0 (sph info shows all limits); "
-               "the run may go unstable");
+    // (An adaptive step keeps below the limits itself: time.dt only caps it.)
+    if (dt > lim.min() && !c.scene.time.adaptive)
+      log.warning("time.dt = " + general(dt) + " s exceeds the " + lim.limiting() + " limit " +
+                  general(lim.min()) + " s at t = 0 (sph info shows all limits); " +
+                  "the run may go unstable");
+    // A step far below what the end time needs: say so before hours pass in silence.
+    const double step = c.scene.time.adaptive ? std::min(dt, c.scene.time.safety * lim.min()) : dt;
+    const double steps = (times.back() - sim.time()) / step;
+    if (steps > 1e7)
+      log.warning("about " + general(steps) + " steps of " + general(step) +
+                  " s to t = " + fixed(times.back(), 3) + " s; " +
+                  (c.scene.time.adaptive ? "the limits are that small (sph info shows them)"
+                                         : "is time.dt = " + general(dt) + " s meant?"));
     write_frame(0, 0.0);
     if (o.observe) o.observe(sim);
     write_checkpoint_after(0);
@@ -513,11 +543,22 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
       const double target = times[k];
       while (sim.time() < target - 1e-9 * dt) {
         if (o.stop && o.stop->load()) {
+          // Keep the work since the last frame: a checkpoint of this very state, filed under the
+          // last frame written, so --resume goes on from here (bit for bit as a run that never
+          // stopped: the state holds the time and every model's scalars).
+          if (every != 0 && checkpointed_step != sim.steps()) {
+            try {
+              write_checkpoint_now(k - 1);
+            } catch (const IoError& e) {  // (a full disk, say): the older checkpoints stand
+              log.warning("no checkpoint at the stop: " + std::string(e.what()));
+            }
+          }
           const std::string resumable = checkpoints.empty()
                                             ? ""
                                             : "; sph run --resume " + o.out.string() +
-                                                  " continues from frame " +
-                                                  std::to_string(checkpoints.back());
+                                                  " continues from t = " + fixed(sim.time(), 4) +
+                                                  " s (after frame " +
+                                                  std::to_string(checkpoints.back()) + ")";
           const std::string where = "stopped by a signal at t = " + fixed(sim.time(), 4) +
                                     " s; kept " + std::to_string(rep.frames) + " frame(s) in " +
                                     (o.out / "particles.pvd").string() + resumable;
@@ -643,7 +684,7 @@ RunReport resume_run(const RunOptions& o) {
     } catch (const CheckpointError& e) {
       failures += std::string(failures.empty() ? "" : "; ") + e.what();
       r.warnings.push_back(std::string(e.what()) + "; trying an older checkpoint");
-      if (o.console) *o.console << "warning: " << r.warnings.back() << "\n";
+      if (o.warnings) *o.warnings << "warning: " << r.warnings.back() << "\n";
     }
   }
   if (!found)

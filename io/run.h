@@ -27,11 +27,12 @@
 namespace sph::io {
 
 struct RunOptions {
-  std::filesystem::path out;        // output folder; created if missing
-  int threads = 1;                  // OpenMP threads
-  bool progress = false;            // a live progress line (for terminals); never logged
-  std::ostream* console = nullptr;  // where messages go besides OUT/log.txt; nullptr: nowhere
-  std::string version = "";         // program version for case.json's provenance
+  std::filesystem::path out;         // output folder; created if missing
+  int threads = 1;                   // OpenMP threads
+  bool progress = false;             // a live progress line (for terminals); never logged
+  std::ostream* console = nullptr;   // where messages go besides OUT/log.txt; nullptr: nowhere
+  std::ostream* warnings = nullptr;  // where warnings go besides the log (app/: stderr, always)
+  std::string version = "";          // program version for case.json's provenance
   // Polled between steps: when it becomes true the run stops after the frame it is on (or
   // before the next step) with every written frame listed, and run_case throws Interrupted.
   const std::atomic<bool>* stop = nullptr;
@@ -74,6 +75,10 @@ RunReport run_case(const Case& c, const RunOptions& options);
 // when OUT/case.json is missing or differs from the checkpoint's case, or no checkpoint is
 // usable; CaseError for a bad case.json; then as run_case.
 RunReport resume_run(const RunOptions& options);
+
+// OUT/view.py, the ParaView script a run writes (`paraview --script=OUT/view.py`): the particle
+// series, the surface series when there is one, the obstacles' samples when there are some.
+std::string view_script(bool surface, bool obstacles);
 
 // Frame times of a case: 0, dt_f, 2 dt_f, ... up to time.end (and time.end itself if it is not a
 // multiple). Exposed so tests can check a .pvd against it.

@@ -160,6 +160,29 @@ TEST_F(Cli, BadObstacleMeshIsRejectedWithStatus2AndTouchesNothing) {
   expect_rejected(with_mesh(dir_ / "open.obj"), {"open.obj", "not closed: 3 boundary edges"}, out);
 }
 
+TEST_F(Cli, WarningsReachStderrEvenWhenQuiet) {
+  // New-user review: the dt warning went to stdout only, and --quiet hid it, so a scheduler's
+  // log never showed it; an adaptive case was warned about a dt it never takes.
+  const std::string end = " --set time.end=0.05 --set time.frame_interval=0.05 --threads 1";
+  const Result quiet =  // stderr alone
+      run("{ " + kSph + " run " + (kSource / "cases/seed_box_dt005.json").string() + " -o " +
+          (dir_ / "a").string() + " --quiet" + end + " >/dev/null; }");
+  EXPECT_EQ(quiet.status, 0) << quiet.out;
+  EXPECT_NE(quiet.out.find("warning: time.dt = 0.05 s exceeds the"), std::string::npos)
+      << quiet.out;
+  const Result adaptive = run(kSph + " run " + (kSource / "cases/hydrostatic_tank.json").string() +
+                              " -o " + (dir_ / "b").string() +
+                              " --set time.end=0.002 --set time.frame_interval=0.002 --threads 1");
+  EXPECT_EQ(adaptive.status, 0) << adaptive.out;
+  EXPECT_EQ(adaptive.out.find("warning"), std::string::npos) << adaptive.out;
+  EXPECT_NE(adaptive.out.find("adaptive dt <= 0.001 s"), std::string::npos) << adaptive.out;
+  // A step that would take 10^8 steps is pointed out before the run starts on them.
+  const Result tiny =
+      run("{ timeout -s INT 5 " + kSph + " run " + seed() + " -o " + (dir_ / "c").string() +
+          " --quiet --set time.dt=1e-9 --set time.end=0.1 --threads 1 >/dev/null; }");
+  EXPECT_NE(tiny.out.find("warning: about 1e+08 steps of 1e-09 s"), std::string::npos) << tiny.out;
+}
+
 TEST_F(Cli, UnstableRunStopsWithStatus3NamingStepAndCauseAndKeepsFrames) {
   const fs::path out = dir_ / "out";
   // Absurdly stiff with a huge step (c dt = 1000 h): refused at step 1 before anything moves.

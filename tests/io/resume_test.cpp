@@ -48,7 +48,8 @@ RunOptions options(const fs::path& out, int threads = 1) {
 }
 
 // Runs the case and stops it (as SIGINT would) once frame `stop_after` is written; returns the
-// message it stopped with.
+// message it stopped with. The stop writes a checkpoint of its state (filed under that frame)
+// unless the newest checkpoint already holds it.
 std::string run_stopped(const Case& c, const fs::path& out, std::size_t stop_after) {
   std::atomic<bool> stop{false};
   RunOptions o = options(out);
@@ -92,8 +93,12 @@ std::string refusal(const fs::path& out) {
   return m;
 }
 
-void expect_same_files(const fs::path& a, const fs::path& b) {
-  const auto ca = contents(a), cb = contents(b);
+// checkpoints: compare OUT/checkpoints too.
+void expect_same_files(const fs::path& a, const fs::path& b, bool checkpoints = true) {
+  auto ca = contents(a), cb = contents(b);
+  if (!checkpoints)
+    for (auto* m : {&ca, &cb})
+      std::erase_if(*m, [](const auto& e) { return e.first.starts_with("checkpoints/"); });
   std::set<std::string> na, nb;
   for (const auto& [k, v] : ca) na.insert(k);
   for (const auto& [k, v] : cb) nb.insert(k);
@@ -114,12 +119,12 @@ class Resume : public ::testing::Test {
 TEST_F(Resume, StoppedAndResumedRunWritesTheUninterruptedBytes) {
   ASSERT_EQ(test::parse_pvd(ref_ / "particles.pvd").size(), 13u);
   const std::string stopped = run_stopped(c_, dir_.path(), 7);
-  EXPECT_NE(stopped.find("sph run --resume " + dir_.path().string() + " continues from frame 6"),
+  EXPECT_NE(stopped.find("sph run --resume " + dir_.path().string() +
+                         " continues from t = 0.3500 s (after frame 7)"),
             std::string::npos)
       << stopped;
-  EXPECT_EQ(entries(dir_ / "checkpoints"), (std::set<std::string>{"000004.ckpt", "000006.ckpt"}));
-  // Frame 7, after the checkpoint, is written again: spoil it to see that it is.
-  write_bytes(dir_ / "particles/000007.vtp", "spoilt");
+  // The regular checkpoint after frame 6, and the stop's.
+  EXPECT_EQ(entries(dir_ / "checkpoints"), (std::set<std::string>{"000006.ckpt", "000007.ckpt"}));
   const RunReport r = resume_run(options(dir_.path(), 2));  // and on another thread count
   EXPECT_EQ(r.frames, 13u);
   expect_same_files(ref_.path(), dir_.path());
@@ -127,33 +132,71 @@ TEST_F(Resume, StoppedAndResumedRunWritesTheUninterruptedBytes) {
   const std::string log = read_bytes(dir_ / "log.txt");
   EXPECT_NE(log.find("stopped by a signal"), std::string::npos) << "log.txt was not appended to";
   EXPECT_NE(log.find("resuming case resumable"), std::string::npos) << log;
-  EXPECT_NE(log.find("000006.ckpt (frame 6"), std::string::npos) << log;
+  EXPECT_NE(log.find("000007.ckpt (frame 7"), std::string::npos) << log;
+}
+
+TEST_F(Resume, AStopBetweenFramesKeepsItsStepsAndResumesFromThere) {
+  // New-user review: a stop between frames (SIGINT, SIGTERM from a scheduler's time limit) kept
+  // no checkpoint, so --resume went back to the last regular one (with the default of every 10
+  // frames, up to 10 frames of work lost). Now the stop's state is checkpointed: the resumed run
+  // starts at the stop's time and still writes the uninterrupted bytes.
+  const Case sparse = parse_case(kCase, "resumable", {"output.checkpoint_every=100"});
+  TempDir ref("resume-sparse");
+  run_case(sparse, options(ref.path()));
+  std::atomic<bool> stop{false};
+  RunOptions o = options(dir_.path());
+  o.stop = &stop;
+  // Four steps per frame (3 x 0.015 s + 0.005 s): step 21 ends at t = 0.265 s, between frames 5
+  // (0.25 s) and 6.
+  o.observe = [&](const Simulation& sim) {
+    if (sim.steps() == 21) stop = true;
+  };
+  std::string why;
+  try {
+    run_case(sparse, o);
+  } catch (const Interrupted& e) {
+    why = e.what();
+  }
+  EXPECT_NE(why.find("continues from t = 0.2650 s (after frame 5)"), std::string::npos) << why;
+  EXPECT_EQ(entries(dir_ / "checkpoints"), (std::set<std::string>{"000000.ckpt", "000005.ckpt"}));
+  EXPECT_EQ(read_checkpoint(dir_ / "checkpoints/000005.ckpt").state.steps, 21);
+  std::ostringstream console;
+  RunOptions again = options(dir_.path());
+  again.console = &console;
+  resume_run(again);
+  EXPECT_NE(console.str().find("(frame 5, t = 0.2650 s, step 21)"), std::string::npos)
+      << console.str();
+  // Every frame and collection as uninterrupted; of the checkpoints, the stop's is one of the
+  // newest two where the uninterrupted run kept frame 0's.
+  expect_same_files(ref.path(), dir_.path(), false);
+  EXPECT_EQ(entries(dir_ / "checkpoints"), (std::set<std::string>{"000005.ckpt", "000012.ckpt"}));
 }
 
 TEST_F(Resume, FallsBackToTheOlderCheckpointWhenTheNewestIsDamaged) {
   run_stopped(c_, dir_.path(), 7);
-  std::string bad = read_bytes(dir_ / "checkpoints/000006.ckpt");
+  std::string bad = read_bytes(dir_ / "checkpoints/000007.ckpt");
   bad[bad.size() / 2] ^= 1;
-  write_bytes(dir_ / "checkpoints/000006.ckpt", bad);
+  write_bytes(dir_ / "checkpoints/000007.ckpt", bad);
   std::ostringstream console;
   RunOptions o = options(dir_.path());
   o.console = &console;
+  o.warnings = &console;
   resume_run(o);
-  EXPECT_NE(console.str().find("000006.ckpt: corrupt checkpoint: CRC-32"), std::string::npos)
+  EXPECT_NE(console.str().find("000007.ckpt: corrupt checkpoint: CRC-32"), std::string::npos)
       << console.str();
-  EXPECT_NE(console.str().find("000004.ckpt (frame 4"), std::string::npos) << console.str();
+  EXPECT_NE(console.str().find("000006.ckpt (frame 6"), std::string::npos) << console.str();
   expect_same_files(ref_.path(), dir_.path());
 }
 
 TEST_F(Resume, EveryCheckpointDamagedIsRefusedNamingEach) {
   run_stopped(c_, dir_.path(), 7);
-  for (const char* f : {"checkpoints/000004.ckpt", "checkpoints/000006.ckpt"}) {
+  for (const char* f : {"checkpoints/000006.ckpt", "checkpoints/000007.ckpt"}) {
     const std::string b = read_bytes(dir_ / f);
     write_bytes(dir_ / f, b.substr(0, b.size() - 10));
   }
   const std::string m = refusal(dir_.path());
-  EXPECT_NE(m.find("000004.ckpt: truncated"), std::string::npos) << m;
   EXPECT_NE(m.find("000006.ckpt: truncated"), std::string::npos) << m;
+  EXPECT_NE(m.find("000007.ckpt: truncated"), std::string::npos) << m;
 }
 
 TEST_F(Resume, AChangedCaseIsRefusedNamingTheKey) {
@@ -179,16 +222,16 @@ TEST_F(Resume, NoCheckpointOrNoCaseIsRefused) {
 
 TEST_F(Resume, AKillWhileACheckpointIsWrittenLeavesThePreviousOne) {
   run_stopped(c_, dir_.path(), 7);
-  // What a process killed while writing the checkpoint after frame 6 leaves: a part of it under
-  // the temporary name, and the one after frame 4 in place.
-  const std::string whole = read_bytes(dir_ / "checkpoints/000006.ckpt");
-  fs::remove(dir_ / "checkpoints/000006.ckpt");
-  write_bytes(dir_ / "checkpoints/.000006.ckpt.tmp4242", whole.substr(0, whole.size() / 3));
+  // What a process killed while writing the stop's checkpoint after frame 7 leaves: a part of it
+  // under the temporary name, and the one after frame 6 in place.
+  const std::string whole = read_bytes(dir_ / "checkpoints/000007.ckpt");
+  fs::remove(dir_ / "checkpoints/000007.ckpt");
+  write_bytes(dir_ / "checkpoints/.000007.ckpt.tmp4242", whole.substr(0, whole.size() / 3));
   std::ostringstream console;
   RunOptions o = options(dir_.path());
   o.console = &console;
   resume_run(o);
-  EXPECT_NE(console.str().find("000004.ckpt (frame 4"), std::string::npos) << console.str();
+  EXPECT_NE(console.str().find("000006.ckpt (frame 6"), std::string::npos) << console.str();
   expect_same_files(ref_.path(), dir_.path());  // the temporary is gone too
 }
 
@@ -228,6 +271,9 @@ TEST(ResumeSurface, SurfaceSeriesIsTrimmedAndRewrittenToo) {
   TempDir ref("resume-ref"), dir("resume");
   run_case(c, options(ref.path()));
   run_stopped(c, dir.path(), 3);
+  // Without the stop's checkpoint (as after a SIGKILL) the resume starts from frame 2's, so
+  // frame 3's surface files are removed and written again: spoil one to see that they are.
+  fs::remove(dir / "checkpoints/000003.ckpt");
   write_bytes(dir / "surface/000003.ply", "spoilt");
   resume_run(options(dir.path()));
   expect_same_files(ref.path(), dir.path());
