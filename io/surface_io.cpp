@@ -148,39 +148,19 @@ void write_mesh(const SurfaceMesh& mesh, const fs::path& file, bool compress) {
 }
 
 SurfaceMesh read_mesh(const fs::path& file) {
-  std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw BadFileError(file.string() + ": no such surface file");
-  const std::string ext = file.extension().string();
-  vtkSmartPointer<vtkPointSet> data;
+  // The checks and VTK error handling of the particle reader: a truncated or corrupt frame is a
+  // BadFileError, not an empty mesh (a truncated frame once passed `sph check` as watertight).
+  const vtkSmartPointer<vtkPointSet> data = read_xml_checked(file, "surface file");
   vtkCellArray* cells = nullptr;
-  auto read = [&](auto* r, const char* what) {
-    if (!r->CanReadFile(file.c_str()))
-      throw BadFileError(file.string() + ": not a VTK XML " + what + " file");
-    r->SetFileName(file.c_str());
-    r->Update();
-    if (r->GetErrorCode() != vtkErrorCode::NoError)
-      throw BadFileError(file.string() + ": VTK could not read it (truncated?)");
-  };
-  if (ext == ".vtp") {
-    vtkNew<vtkXMLPolyDataReader> r;
-    read(r.Get(), "PolyData");
-    vtkPolyData* poly = r->GetOutput();
+  if (auto* poly = vtkPolyData::SafeDownCast(data)) {
     if (poly->GetNumberOfVerts() + poly->GetNumberOfLines() + poly->GetNumberOfStrips() > 0)
       throw BadFileError(file.string() + ": holds cells other than polygons: not a surface");
-    data = poly;
     cells = poly->GetPolys();
-  } else if (ext == ".vtu") {
-    vtkNew<vtkXMLUnstructuredGridReader> r;
-    read(r.Get(), "UnstructuredGrid");
-    vtkUnstructuredGrid* grid = r->GetOutput();
+  } else if (auto* grid = vtkUnstructuredGrid::SafeDownCast(data)) {
     for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c)
       if (grid->GetCellType(c) != VTK_TRIANGLE)
         throw BadFileError(file.string() + ": cell " + std::to_string(c) + " is not a triangle");
-    data = grid;
     cells = grid->GetCells();
-  } else {
-    throw BadFileError(file.string() + ": unknown surface file type '" + ext +
-                       "': readable are .vtp, .vtu");
   }
 
   SurfaceMesh m;

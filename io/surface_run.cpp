@@ -18,6 +18,7 @@
 #include <type_traits>
 
 #include "io/clock.h"
+#include "io/run.h"
 #include "io/surface_io.h"
 #include "io/vtk_io.h"
 
@@ -208,9 +209,9 @@ SurfaceRunReport surface_series(const fs::path& out, const SurfaceDef& def, int 
     if (log_file) log_file << s << "\n" << std::flush;
   };
   say("surface: " + std::to_string(in.frames.size()) + " frame(s) of " + out.string() + ", cell " +
-      shortest(def.cell_size) + " s, kernel " + shortest(def.kernel_radius) + " s, iso " +
-      shortest(def.iso) + ", " + std::to_string(def.smoothing_iterations) + " smoothing passes, " +
-      std::to_string(threads) + " thread(s)");
+      shortest(def.cell_size) + " spacings, kernel " + shortest(def.kernel_radius) +
+      " spacings, iso " + shortest(def.iso) + ", " + std::to_string(def.smoothing_iterations) +
+      " smoothing passes, " + std::to_string(threads) + " thread(s)");
 
   SurfaceRunReport rep;
   PvdCollection pvd(out / "surface.pvd");
@@ -242,6 +243,15 @@ SurfaceRunReport surface_series(const fs::path& out, const SurfaceDef& def, int 
         " s, extract " + fixed(st.extract, 3) + " s, smooth " + fixed(st.smooth, 3) + " s)");
   }
   if (rep.frames == 0) pvd.write();  // an empty series is still a collection ParaView opens
+  // view.py as sph run wrote it for a run without a surface now shows the surface too; one the
+  // user edited is left alone.
+  const bool obstacles = !scene.obstacles.empty();
+  std::ostringstream script;
+  script << std::ifstream(out / "view.py", std::ios::binary).rdbuf();
+  if (script.str() == view_script(false, obstacles)) {
+    write_file_atomic(out / "view.py", view_script(true, obstacles));
+    say("view.py now opens surface.pvd too");
+  }
   rep.wall_seconds = since(t_start);
   say("surface done: " + std::to_string(rep.frames) + " frame(s), " +
       std::to_string(rep.triangles) + " triangles in " + fixed(rep.wall_seconds, 2) + " s (splat " +
@@ -263,6 +273,11 @@ bool CheckReport::watertight() const {
 }
 
 CheckReport check_series(const fs::path& out, std::ostream& console) {
+  std::error_code ec;
+  if (fs::is_directory(out, ec) && !fs::exists(out / "surface.pvd", ec))
+    throw BadFileError(out.string() +
+                       ": holds no surface (no surface.pvd): make one with `sph surface " +
+                       out.string() + "`, or give the case a \"surface\" block");
   const std::vector<PvdEntry> surfaces = read_pvd(out / "surface.pvd");
 
   // The reference volume of each frame: N m / rho0 of the particle frame at the same time.

@@ -544,26 +544,32 @@ vtkSmartPointer<vtkPointSet> read_xml(const fs::path& file, const char* kind) {
 }
 }  // namespace
 
-void check_particle_file(const fs::path& file) {
+namespace {
+// what: "particle file", "surface file": for the messages.
+void check_xml_file(const fs::path& file, const std::string& what) {
   std::error_code ec;
-  if (!fs::is_regular_file(file, ec)) throw BadFileError(file.string() + ": no such particle file");
+  if (!fs::is_regular_file(file, ec)) throw BadFileError(file.string() + ": no such " + what);
   const std::string ext = file.extension().string();
   if (ext == ".vtp")
     check_xml<vtkXMLPolyDataReader>(file, "PolyData");
   else if (ext == ".vtu")
     check_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
   else
-    throw BadFileError(file.string() + ": unknown particle file type '" + ext +
+    throw BadFileError(file.string() + ": unknown " + what + " type '" + ext +
                        "': allowed .vtp, .vtu");
+}
+}  // namespace
+
+void check_particle_file(const fs::path& file) { check_xml_file(file, "particle file"); }
+
+vtkSmartPointer<vtkPointSet> read_xml_checked(const fs::path& file, const std::string& what) {
+  check_xml_file(file, what);
+  if (file.extension() == ".vtp") return read_xml<vtkXMLPolyDataReader>(file, "PolyData");
+  return read_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
 }
 
 Particles read_particles(const fs::path& file) {
-  check_particle_file(file);
-  vtkSmartPointer<vtkPointSet> data;
-  if (file.extension() == ".vtp")
-    data = read_xml<vtkXMLPolyDataReader>(file, "PolyData");
-  else
-    data = read_xml<vtkXMLUnstructuredGridReader>(file, "UnstructuredGrid");
+  const vtkSmartPointer<vtkPointSet> data = read_xml_checked(file, "particle file");
   Particles p;
   const vtkIdType n = data->GetNumberOfPoints();
   for (vtkIdType i = 0; i < n; ++i) {

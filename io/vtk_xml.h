@@ -3,6 +3,7 @@
 #pragma once
 
 #include <vtkPointSet.h>
+#include <vtkSmartPointer.h>
 
 #include <filesystem>
 #include <string>
@@ -14,5 +15,11 @@ namespace sph::io {
 // what names the content in the IoError thrown on failure ("particle file", "surface").
 void write_xml_atomic(vtkPointSet* data, const std::filesystem::path& file, bool compress,
                       const std::string& what);
+
+// Reads a .vtp or .vtu file with every check read_particles makes first (a regular file, the
+// closing tag, header claims against the file's size: see check_claims in vtk_io.cpp) and VTK's
+// errors caught. Throws BadFileError naming the file; what ("surface file") names its role.
+vtkSmartPointer<vtkPointSet> read_xml_checked(const std::filesystem::path& file,
+                                              const std::string& what);
 
 }  // namespace sph::io

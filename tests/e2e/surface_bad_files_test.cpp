@@ -151,6 +151,37 @@ TEST_F(SurfaceBadFiles, CorruptDataFoundWhenReadKeepsTheFramesBefore) {
   expect_found_when_read(surface(), out_, f);
 }
 
+TEST_F(SurfaceBadFiles, CheckRefusesATruncatedSurfaceFrame) {
+  // New-user review: `sph check` read a surface frame cut in half as an empty mesh and passed it
+  // as watertight (exit 0, "closed, manifold ... ok"), with VTK's parser errors on stderr.
+  ASSERT_EQ(surface().status, 0);
+  const auto entries = sph::test::parse_pvd(out_ / "surface.pvd");
+  ASSERT_EQ(entries.size(), 3u);
+  const fs::path f = out_ / entries[1].file;
+  fs::resize_file(f, fs::file_size(f) / 2);
+  const auto r = sph::test::run(kSph + " check " + out_.string());
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find(f.string()), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("truncated"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("vtkXMLDataParser"), std::string::npos) << "VTK's own messages: " << r.out;
+}
+
+TEST_F(SurfaceBadFiles, SurfaceAfterTheRunUpdatesViewPyUnlessTheUserEditedIt) {
+  // New-user review: view.py, written by a run without a surface, did not show the surface
+  // `sph surface OUT` made later (and `sph check` on such a folder gave a bare "cannot open").
+  const auto none = sph::test::run(kSph + " check " + out_.string());
+  EXPECT_EQ(none.status, 2) << none.out;
+  EXPECT_NE(none.out.find("make one with `sph surface " + out_.string()), std::string::npos)
+      << none.out;
+  EXPECT_EQ(sph::test::slurp(out_ / "view.py").find("surface.pvd"), std::string::npos);
+  ASSERT_EQ(surface().status, 0);
+  EXPECT_NE(sph::test::slurp(out_ / "view.py").find("surface.pvd"), std::string::npos);
+  // A script the user changed stays theirs.
+  std::ofstream(out_ / "view.py") << "# mine\n";
+  ASSERT_EQ(surface().status, 0);
+  EXPECT_EQ(sph::test::slurp(out_ / "view.py"), "# mine\n");
+}
+
 TEST_F(SurfaceBadFiles, SurfaceFolderThatIsAFile) {
   std::ofstream(out_ / "surface") << "not a folder";
   expect_bad_input_untouched(snapshot(out_), {(out_ / "surface").string(), "not a folder"});
