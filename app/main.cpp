@@ -282,14 +282,24 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
   const double cfl_fall = 0.2 * s.particles.support_radius / (now.sound_speed + vfall);
   std::cout << "\ntime-step limits (h = support radius " << s.particles.support_radius << " m):\n"
             << "  speed of sound c = "
-            << (s.fluid.equation_of_state == "tait" ? "fluid.sound_speed" : "sqrt(k)") << " = "
-            << now.sound_speed << " m/s\n"
+            << (s.fluid.pressure_solver == "dfsph"
+                    ? "none (dfsph is incompressible)"
+                    : (s.fluid.equation_of_state == "tait" ? "fluid.sound_speed" : "sqrt(k)"))
+            << " = " << now.sound_speed << " m/s\n"
             << "  CFL      0.2 h / (c + v_max)      " << sec(now.cfl) << " at t = 0; "
             << sec(cfl_fall) << " at the scene's top speed " << vfall
             << " m/s (free fall over the fluid's height, initial and emitter speeds)\n"
             << "  viscous  0.03 h^2 rho0 / mu       " << sec(now.viscous) << "\n"
             << "  force    0.177 sqrt(h / a_max)    " << sec(now.force)
             << " (a_max = " << now.max_acceleration << " m/s^2 at t = 0)\n";
+  if (s.fluid.pressure_solver == "dfsph")
+    std::cout << "pressure solver dfsph (Bender & Koschier 2015): iterates each step to a mean "
+                 "density error of "
+              << s.fluid.density_tolerance << " and a divergence error of "
+              << s.fluid.divergence_tolerance << ", at most " << s.fluid.max_iterations
+              << " times; its own update (v += dt a, x += dt v): time.integrator, "
+                 "fluid.equation_of_state, stiffness, sound_speed, pressure_force and "
+                 "clamp_negative_pressure are not used\n";
   const double dt = s.time.dt;
   struct L {
     const char* name;

@@ -94,6 +94,14 @@ void describe(V& v, Case& c) {
          "Mueller's Laplacian (uses viscosity) or Monaghan's artificial");
   v.number("fluid.artificial_viscosity", s.fluid.artificial_viscosity, "1", Range{0, 10},
            "alpha of Monaghan's artificial viscosity (0.01 - 0.1)");
+  v.text("fluid.pressure_solver", s.fluid.pressure_solver, {"wcsph", "dfsph"},
+         "wcsph: the equation of state; dfsph: incompressible (Bender & Koschier)");
+  v.number("fluid.density_tolerance", s.fluid.density_tolerance, "1", open_lo(0, 0.1),
+           "dfsph: mean density error the density solve stops at (0.001)");
+  v.number("fluid.divergence_tolerance", s.fluid.divergence_tolerance, "1", open_lo(0, 1),
+           "dfsph: mean density change per step the divergence solve stops at");
+  v.number("fluid.max_iterations", s.fluid.max_iterations, "1", Range{1, 100000},
+           "dfsph: most corrections of each solve per step");
   v.number("particles.spacing", s.particles.spacing, "m", open_lo(0, 1e5),
            "initial lattice spacing of the fluid blocks");
   v.number("particles.radius", s.particles.radius, "m", Range{0, 1e5},
@@ -697,6 +705,15 @@ void check_consistency(const Case& c, const Reader& r) {
              Reader::num(e.position.y) + ", " + Reader::num(e.position.z) +
              "] is outside the domain: an emitter must lie within it");
   }
+  if (s.fluid.pressure_solver == "dfsph" && !s.wall_particles)
+    r.fail(
+        "fluid.pressure_solver = \"dfsph\" needs boundary particles on the walls: set "
+        "walls.particles = true (reflecting walls alone, walls.particles = false, give the "
+        "incompressible solve no wall to push against)");
+  if (s.fluid.pressure_solver == "dfsph" && s.fluid.viscosity_model == "monaghan")
+    r.fail(
+        "fluid.pressure_solver = \"dfsph\" has no speed of sound, which "
+        "fluid.viscosity_model = \"monaghan\" needs: use \"muller\" with dfsph");
   if (s.fluid.equation_of_state == "tait" && s.fluid.sound_speed == 0.0f &&
       expected_max_speed(s) <= 0.0)
     r.fail(

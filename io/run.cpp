@@ -582,6 +582,9 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
       if (ms.evaluations[k] > 0)
         models += (models.empty() ? "" : ", ") + std::string(model_name(Model(k))) + " " +
                   fixed(ms.seconds[k], 2) + " s";
+    const DfsphStats& d = ms.dfsph;
+    if (d.steps > 0)
+      models += " (" + dfsph_summary(d) + ")";
     log.line("models: " + models);
     if (sim.emitted_particles() > 0)
       log.line("emitters added " + std::to_string(sim.emitted_particles()) + " particles (" +

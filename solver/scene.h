@@ -51,6 +51,22 @@ struct FluidDef {
   std::string viscosity_model = "muller";
   // alpha of Monaghan's artificial viscosity, 1. Typical 0.01 to 0.1.
   float artificial_viscosity = 0.05f;
+
+  // Pressure:
+  //   "wcsph": weakly compressible, from the equation of state above (the seed's);
+  //   "dfsph": incompressible, Bender & Koschier's divergence-free SPH (solver/dfsph.h), which
+  //            ignores equation_of_state, stiffness, sound_speed, pressure_force and the clamp,
+  //            has no sound speed in its CFL limit, and needs boundary particles (walls.particles).
+  std::string pressure_solver = "wcsph";
+  // DFSPH: the mean density error (|rho* - rho0| / rho0 over compressed particles) at which the
+  // constant-density solve stops, 1. Typical 0.001 (0.1%); Bender & Koschier use 0.0001.
+  float density_tolerance = 0.001f;
+  // DFSPH: the same for the divergence-free solve, the mean density change over one step that
+  // the velocity would make, 1. Typical 0.01 (Bender & Koschier: 0.001).
+  float divergence_tolerance = 0.01f;
+  // DFSPH: most corrections of each solve per step (a solve that reaches it goes on with the
+  // error it has, counted in DfsphStats::unconverged). Typical 100.
+  int max_iterations = 100;
 };
 
 // Müller 2003's surface tension (section 4.4): the colour field c = sum_j m / rho_j W_poly6, its

@@ -38,7 +38,8 @@ const char* model_name(Model m) {
                                           "fixed step",
                                           "adaptive step",
                                           "trapezoid integrator",
-                                          "leapfrog integrator"};
+                                          "leapfrog integrator",
+                                          "dfsph pressure solver"};
   static_assert(std::size(names) == std::size_t(Model::kCount));
   return names[int(m)];
 }
@@ -66,6 +67,7 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   tension_ = scene_.surface_tension.enabled;
   leapfrog_ = scene_.time.integrator == "leapfrog";
   sound_speed_ = sound_speed(scene_);
+  if (f.pressure_solver == "dfsph") dfsph_init();
   // Fluid lattice points within a spacing of an obstacle (or inside it) are left out: the
   // obstacle's boundary particles stand in for them.
   for (const Vec3& x : initial_positions(scene_)) {
@@ -392,7 +394,7 @@ void Simulation::compute_accelerations() {
   const double sec = seconds_since(t0);
   times_.forces += sec;
   const int64_t n = int64_t(particles_.size());
-  count(Symmetric ? Model::SymmetricPressureForce : Model::AveragePressureForce, sec, n);
+  if (!dfsph_) count(Symmetric ? Model::SymmetricPressureForce : Model::AveragePressureForce, sec, n);
   count(Monaghan ? Model::MonaghanViscosity : Model::MullerViscosity, sec, n);
   if (Tension) count(Model::SurfaceTension, sec, n);
 }
@@ -677,7 +679,17 @@ void Simulation::evaluate() {
   find_neighbours();
   compute_density();
   if (!bx_.empty()) add_boundary_density();
+  if (dfsph_) {
+    dfsph_prepare();
+    dfsph_non_pressure_forces();
+    return;
+  }
   compute_pressure();
+  compute_forces();
+  accelerations_current_ = 1.0;
+}
+
+void Simulation::compute_forces() {
   const int variant = (symmetric_ ? 4 : 0) + (monaghan_ ? 2 : 0) + (tension_ ? 1 : 0);
   switch (variant) {
     case 0:
@@ -706,10 +718,10 @@ void Simulation::evaluate() {
       break;
   }
   if (!bx_.empty()) add_boundary_forces();
-  accelerations_current_ = 1.0;
 }
 
 double Simulation::step(double dt_max) {
+  if (dfsph_) return dfsph_step(dt_max);
   const int64_t n = int64_t(particles_.size());
   double dt;
   if (leapfrog_) {
@@ -770,7 +782,7 @@ std::size_t Simulation::memory_bytes() const {
   b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_) + bytes(q_);
   b += bytes(bx_) + bytes(bpsi_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
   for (const auto& l : nb_) b += bytes(l);
-  return b + grid_.memory_bytes();
+  return b + grid_.memory_bytes() + dfsph_memory_bytes();
 }
 
 // A model with state beyond the particles and time adds its line here, e.g.
@@ -845,6 +857,7 @@ void Simulation::restore_state(const SimulationState& s) {
       particles_.add_field(f.name, f.components) = *data;
   time_ = s.time;
   steps_ = s.steps;
+  dfsph_ready_ = false;  // its neighbours and alpha factors are those of the state replaced
   for (const auto& [name, value] : s.scalars)
     for (const auto& [slot, target] : slots)
       if (name == slot) *target = value;

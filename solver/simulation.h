@@ -18,6 +18,8 @@
 // the particle spacing, each with the volume psi_b = rho0 / sum_k W_poly6(x_b - x_k) over the
 // boundary particles k near it, so sparse and dense samplings weigh the same. They add psi_b W to
 // the density and push back with the pressure of the fluid particle (pressure mirroring).
+// Instead of an equation of state, FluidDef::pressure_solver = "dfsph" solves for the pressure
+// that keeps the density at rho0 and the velocity divergence-free (solver/dfsph.h).
 // Fluid pair terms are antisymmetric in i, j, so with equal masses they conserve momentum.
 // h is the kernels' support radius throughout.
 //
@@ -29,12 +31,14 @@
 // each: a model the scene does not declare is never evaluated (its count stays 0).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "solver/dfsph.h"
 #include "solver/grid.h"
 #include "solver/kernels.h"
 #include "solver/particles.h"
@@ -65,6 +69,7 @@ enum class Model : int {
   AdaptiveStep,
   Trapezoid,
   LeapFrog,
+  DivergenceFreeSPH,  // Bender & Koschier 2015/2017 (solver/dfsph.h), instead of an equation of state
   kCount
 };
 const char* model_name(Model m);
@@ -74,6 +79,7 @@ const char* model_name(Model m);
 struct ModelStats {
   std::array<int64_t, int(Model::kCount)> evaluations{};
   std::array<double, int(Model::kCount)> seconds{};
+  DfsphStats dfsph;  // iterations and density errors of the DFSPH solves
   int64_t count(Model m) const { return evaluations[int(m)]; }
   double time(Model m) const { return seconds[int(m)]; }
 };
@@ -173,6 +179,20 @@ class Simulation {
   Vec3 momentum() const;          // kg m/s
 
  private:
+  // Calls f(i, begin, end) for lo <= i < hi in order, [begin, end) particle i's neighbours (self
+  // excluded) as the last compute_density() found them. Outside the two passes that write and
+  // read them in simulation.cpp, the one place that knows how the lists are laid out.
+  template <class F>
+  void for_each_neighbour_list(uint32_t lo, uint32_t hi, F&& f) const {
+    std::size_t q = std::size_t(
+        std::upper_bound(chunk_start_.begin(), chunk_start_.end(), lo) - chunk_start_.begin() - 1);
+    for (uint32_t i = lo; i < hi; ++i) {
+      while (i >= chunk_start_[q + 1]) ++q;
+      const uint32_t* list = nb_[q].data();
+      const uint32_t e = i + 1 < chunk_start_[q + 1] ? nb_begin_[i + 1] : nb_end_[q];
+      f(i, list + nb_begin_[i], list + e);
+    }
+  }
   void find_neighbours();
   void compute_density();
   void add_boundary_density();
@@ -180,6 +200,14 @@ class Simulation {
   template <bool Symmetric, bool Monaghan, bool Tension>
   void compute_accelerations();
   void add_boundary_forces();
+  void compute_forces();  // every acceleration from the current pressures (the variant's loop)
+  // DFSPH (solver/dfsph.cpp).
+  void dfsph_init();
+  double dfsph_step(double dt_max);
+  void dfsph_prepare();  // alpha factors and boundary neighbour lists, after the densities
+  void dfsph_non_pressure_forces();
+  double dfsph_solve(bool divergence, double dt, int& iterations);
+  std::size_t dfsph_memory_bytes() const;
   float wall_density_(float x, float y, float z) const;
   void advance(double dt, int mode);
   void emit();
@@ -207,6 +235,12 @@ class Simulation {
   ModelStats stats_;
   // The declared models, decoded from the scene once.
   bool tait_ = false, symmetric_ = false, monaghan_ = false, tension_ = false, leapfrog_ = false;
+  // DFSPH: dfsph_ready_ says neighbours, densities and alpha are those of the current positions.
+  bool dfsph_ = false, dfsph_ready_ = false;
+  std::vector<float> dfsph_alpha_, dfsph_kappa_, dfsph_knew_, dfsph_dkr_, dfsph_pressure_;
+  std::vector<uint32_t> dfsph_bbegin_, dfsph_blist_;  // boundary neighbours: offsets, indices
+  std::vector<double> dfsph_partial_;
+  std::vector<Vec3> dfsph_zero_acc_;
   double sound_speed_ = 0;
   // State beyond the particles, in doubles so checkpoints carry it (scalar_slots): leap-frog's
   // "acceleration holds a(x, v) of this state" (0 or 1), the emitters' discs and particles so far.

@@ -694,5 +694,29 @@ TEST(Case, FineSceneFarFromTheOriginIsRefused) {
             std::string::npos);
 }
 
+TEST(Case, DfsphKeysHaveDefaultsRangesAndNeedBoundaryParticles) {
+  const Case c = parse_case("{}", "test.json");
+  EXPECT_EQ(c.scene.fluid.pressure_solver, "wcsph");
+  EXPECT_FLOAT_EQ(c.scene.fluid.density_tolerance, 0.001f);
+  const Case d = parse_case(R"({"walls": {"particles": true}})", "test.json",
+                            {"fluid.pressure_solver=dfsph", "fluid.density_tolerance=0.0005",
+                             "fluid.max_iterations=50"});
+  EXPECT_EQ(d.scene.fluid.pressure_solver, "dfsph");
+  EXPECT_FLOAT_EQ(d.scene.fluid.density_tolerance, 0.0005f);
+  EXPECT_EQ(d.scene.fluid.max_iterations, 50);
+  EXPECT_CONTAINS(describe_parameters(d), "fluid.density_tolerance");
+  // The old reflecting walls alone: refused, naming the keys.
+  const std::string walls = error_of("{}", {"fluid.pressure_solver=dfsph"});
+  EXPECT_CONTAINS(walls, "fluid.pressure_solver = \"dfsph\" needs boundary particles");
+  EXPECT_CONTAINS(walls, "walls.particles = true");
+  EXPECT_CONTAINS(error_of(R"({"walls": {"particles": true}})",
+                           {"fluid.pressure_solver=dfsph", "fluid.viscosity_model=monaghan"}),
+                  "fluid.viscosity_model = \"monaghan\"");
+  EXPECT_CONTAINS(error_of("{}", {"fluid.pressure_solver=pcisph"}),
+                  "fluid.pressure_solver = \"pcisph\" is not allowed");
+  EXPECT_CONTAINS(error_of("{}", {"fluid.density_tolerance=0"}), "fluid.density_tolerance = 0");
+  EXPECT_CONTAINS(error_of("{}", {"fluid.max_iterations=0.5"}), "must be a whole number");
+}
+
 }  // namespace
 }  // namespace sph::io
