@@ -29,6 +29,9 @@ constexpr float kRelaxation = 0.5f;
 // tolerance, the 10-deep tank did not settle (mean speeds 0.03-0.11 m/s): errors below the mean
 // tolerance built up. At least two corrections per solve (as the 2015 paper's density solve)
 // with 0.9 kept both tanks at 0.01-0.02 m/s.
+// An error below a tenth of the tolerance needs no correction at all: forced ones would push a
+// float-rounding density error out within dt, at speeds of error x h / dt (a 1e-9 s step, as sph
+// info takes, gave the resting dam-break column 2 m/s).
 constexpr float kWarmStart = 0.9f;
 constexpr int kMinIterations = 2;
 const char* const kKappa = "dfsph_kappa";     // m^2/s^2: p / rho of the constant-density solve
@@ -231,7 +234,7 @@ double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
   double error = 0;
   for (iterations = 0;; ++iterations) {
     error = sources();
-    if ((error <= tolerance && iterations >= kMinIterations) ||
+    if ((error <= tolerance && (iterations >= kMinIterations || error <= 0.1 * tolerance)) ||
         iterations >= scene_.fluid.max_iterations)
       break;
     apply();

@@ -78,8 +78,8 @@ TEST(Dfsph, HydrostaticTankHoldsRestDensityAndHydrostaticPressure) {
   EXPECT_GT(r.stats.density_iterations, 0);
   // Measured on the densities (Release, dt <= 2 ms): mean compression 0.17% (the linear
   // prediction's error: 0.04% at dt <= 1 ms, 0.94% at 5 ms), max bulk density error 1.0-2.1%,
-  // floor pressure +2.3% to +7.3% of the weight per area (the WCSPH tank: +5.9%), gradient
-  // 0.85-1.04 rho0 g, max speed 0.06-0.21 m/s (a surface particle; the bulk moves at about
+  // floor pressure +2.3% to +9.1% of the weight per area (the WCSPH tank: +5.9%), gradient
+  // 0.85-1.07 rho0 g, max speed 0.06-0.24 m/s (a surface particle; the bulk moves at about
   // 0.01 m/s); the ranges are over tolerances 0.0005-0.01 and over rounding changes of the
   // solver's sums, which move the jittering tank's samples. Bounds: the density errors and the
   // speed at about twice those, the pressures just outside the spread.
