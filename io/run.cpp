@@ -583,8 +583,7 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
         models += (models.empty() ? "" : ", ") + std::string(model_name(Model(k))) + " " +
                   fixed(ms.seconds[k], 2) + " s";
     const DfsphStats& d = ms.dfsph;
-    if (d.steps > 0)
-      models += " (" + dfsph_summary(d) + ")";
+    if (d.steps > 0) models += " (" + dfsph_summary(d) + ")";
     log.line("models: " + models);
     if (sim.emitted_particles() > 0)
       log.line("emitters added " + std::to_string(sim.emitted_particles()) + " particles (" +

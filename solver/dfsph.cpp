@@ -330,8 +330,9 @@ std::string dfsph_summary(const DfsphStats& s) {
 
 std::size_t Simulation::dfsph_memory_bytes() const {
   auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  return bytes(dfsph_alpha_) + bytes(dfsph_kappa_) + bytes(dfsph_knew_) + bytes(dfsph_pressure_) + bytes(dfsph_dkr_) + bytes(dfsph_bbegin_) +
-         bytes(dfsph_blist_) + bytes(dfsph_partial_) + bytes(dfsph_zero_acc_);
+  return bytes(dfsph_alpha_) + bytes(dfsph_kappa_) + bytes(dfsph_knew_) + bytes(dfsph_pressure_) +
+         bytes(dfsph_dkr_) + bytes(dfsph_bbegin_) + bytes(dfsph_blist_) + bytes(dfsph_partial_) +
+         bytes(dfsph_zero_acc_);
 }
 
 }  // namespace sph

@@ -23,7 +23,8 @@
 // (+ boundary), the factor and the force use the spiky gradient, whose magnitude does not vanish
 // at r = 0, so pressure keeps close pairs apart (poly6's would let them cluster), and the system
 // the iteration solves is symmetric:
-//   alpha_i = rho_i / (|G_i|^2 + sum_j |m grad W_ij|^2), G_i = sum_j m grad W_ij + sum_b psi_b grad W_ib.
+//   alpha_i = rho_i / (|G_i|^2 + sum_j |m grad W_ij|^2), G_i = sum_j m grad W_ij + sum_b psi_b grad
+//   W_ib.
 // (With poly6's exact rate in place of the spiky one the tank's densities came out no closer to
 // rho0 and the unrelaxed iteration diverged faster.) The prediction is linear in dt: measured on
 // the tank at rest (tests/solver/dfsph_test.cpp), the densities after the step are compressed by

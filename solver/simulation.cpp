@@ -394,7 +394,8 @@ void Simulation::compute_accelerations() {
   const double sec = seconds_since(t0);
   times_.forces += sec;
   const int64_t n = int64_t(particles_.size());
-  if (!dfsph_) count(Symmetric ? Model::SymmetricPressureForce : Model::AveragePressureForce, sec, n);
+  if (!dfsph_)
+    count(Symmetric ? Model::SymmetricPressureForce : Model::AveragePressureForce, sec, n);
   count(Monaghan ? Model::MonaghanViscosity : Model::MullerViscosity, sec, n);
   if (Tension) count(Model::SurfaceTension, sec, n);
 }

@@ -69,7 +69,7 @@ enum class Model : int {
   AdaptiveStep,
   Trapezoid,
   LeapFrog,
-  DivergenceFreeSPH,  // Bender & Koschier 2015/2017 (solver/dfsph.h), instead of an equation of state
+  DivergenceFreeSPH,  // Bender & Koschier 2015/2017 (solver/dfsph.h), in place of an EOS
   kCount
 };
 const char* model_name(Model m);
@@ -184,8 +184,8 @@ class Simulation {
   // read them in simulation.cpp, the one place that knows how the lists are laid out.
   template <class F>
   void for_each_neighbour_list(uint32_t lo, uint32_t hi, F&& f) const {
-    std::size_t q = std::size_t(
-        std::upper_bound(chunk_start_.begin(), chunk_start_.end(), lo) - chunk_start_.begin() - 1);
+    std::size_t q = std::size_t(std::upper_bound(chunk_start_.begin(), chunk_start_.end(), lo) -
+                                chunk_start_.begin() - 1);
     for (uint32_t i = lo; i < hi; ++i) {
       while (i >= chunk_start_[q + 1]) ++q;
       const uint32_t* list = nb_[q].data();

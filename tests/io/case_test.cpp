@@ -698,9 +698,9 @@ TEST(Case, DfsphKeysHaveDefaultsRangesAndNeedBoundaryParticles) {
   const Case c = parse_case("{}", "test.json");
   EXPECT_EQ(c.scene.fluid.pressure_solver, "wcsph");
   EXPECT_FLOAT_EQ(c.scene.fluid.density_tolerance, 0.001f);
-  const Case d = parse_case(R"({"walls": {"particles": true}})", "test.json",
-                            {"fluid.pressure_solver=dfsph", "fluid.density_tolerance=0.0005",
-                             "fluid.max_iterations=50"});
+  const Case d = parse_case(
+      R"({"walls": {"particles": true}})", "test.json",
+      {"fluid.pressure_solver=dfsph", "fluid.density_tolerance=0.0005", "fluid.max_iterations=50"});
   EXPECT_EQ(d.scene.fluid.pressure_solver, "dfsph");
   EXPECT_FLOAT_EQ(d.scene.fluid.density_tolerance, 0.0005f);
   EXPECT_EQ(d.scene.fluid.max_iterations, 50);

@@ -61,12 +61,14 @@ TankResult settled_tank(float tolerance, double dt = 2e-3) {
   r.stats = sim.model_stats().dfsph;
   r.steps = sim.steps();
   std::printf(
-      "tolerance %.4f, dt <= %.3g s: floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), gradient "
+      "tolerance %.4f, dt <= %.3g s: floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), "
+      "gradient "
       "%.4f rho0 g, mean compression %.4f%%, max density error %.3f%%, max speed %.4f m/s, %lld "
       "steps (mean dt %.2f ms), %s\n",
-      tolerance, dt, r.h.floor_pressure, r.h.expected, 100 * (r.h.floor_pressure / r.h.expected - 1),
-      r.h.gradient / 9810, 100 * r.compression, 100 * r.h.max_density_error, r.h.max_speed,
-      (long long)r.steps, 1e3 * sim.time() / double(r.steps), sph::dfsph_summary(r.stats).c_str());
+      tolerance, dt, r.h.floor_pressure, r.h.expected,
+      100 * (r.h.floor_pressure / r.h.expected - 1), r.h.gradient / 9810, 100 * r.compression,
+      100 * r.h.max_density_error, r.h.max_speed, (long long)r.steps,
+      1e3 * sim.time() / double(r.steps), sph::dfsph_summary(r.stats).c_str());
   return r;
 }
 
@@ -148,9 +150,8 @@ TEST(Dfsph, DamBreakStaysBoundedAtStepsAboveTheWcsphCflLimit) {
       "dam break: %lld steps, mean dt %.3g s = %.1f x the WCSPH CFL limit %.3g s, max speed %.3f "
       "m/s (free fall %.3f), front at %.2f a, kinetic - released energy at most %.3g J of %.3g "
       "J released by the end; %s\n",
-      (long long)sim.steps(), mean_dt, mean_dt / wcsph_cfl, wcsph_cfl, max_speed, v_fall,
-      front / a, worst_energy, sim.mass() * g * (y0 - centre_height()),
-      sph::dfsph_summary(d).c_str());
+      (long long)sim.steps(), mean_dt, mean_dt / wcsph_cfl, wcsph_cfl, max_speed, v_fall, front / a,
+      worst_energy, sim.mass() * g * (y0 - centre_height()), sph::dfsph_summary(d).c_str());
   EXPECT_EQ(d.unconverged, 0);
   EXPECT_LE(d.density_error_max, sc.fluid.density_tolerance * (1 + 1e-6));
   EXPECT_GT(d.density_iterations, 0);

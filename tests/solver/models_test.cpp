@@ -28,10 +28,10 @@ TEST(Models, SeedSceneRunsNoOptionalModel) {
   for (Model x : {Model::MullerPressure, Model::AveragePressureForce, Model::MullerViscosity,
                   Model::WallDensity, Model::FixedStep, Model::Trapezoid})
     EXPECT_EQ(m.count(x), per_step) << sph::model_name(x);
-  for (Model x : {Model::TaitPressure, Model::SymmetricPressureForce, Model::MonaghanViscosity,
-                  Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard,
-                  Model::Emitters, Model::AdaptiveStep, Model::LeapFrog,
-                  Model::DivergenceFreeSPH}) {
+  for (Model x :
+       {Model::TaitPressure, Model::SymmetricPressureForce, Model::MonaghanViscosity,
+        Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard, Model::Emitters,
+        Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH}) {
     EXPECT_EQ(m.count(x), 0) << sph::model_name(x);
     EXPECT_EQ(m.time(x), 0.0) << sph::model_name(x);
   }
