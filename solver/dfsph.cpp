@@ -33,6 +33,11 @@ constexpr float kRelaxation = 0.5f;
 // float-rounding density error out within dt, at speeds of error x h / dt (a 1e-9 s step, as sph
 // info takes, gave the resting dam-break column 2 m/s).
 constexpr float kWarmStart = 0.9f;
+// Particles below this share of rho0 (short of neighbours) get no divergence correction: on the
+// dam break hitting a box obstacle, a splash particle at 0.19 rho0 beside the box took a
+// stiffness of 2800 m^2/s^2 from its few neighbours there and left at 11 m/s (the run then went
+// unstable at t = 0.36 s); with the bulk only it ran calmly (top speed 2.6 m/s).
+constexpr float kSparse = 0.9f;
 constexpr int kMinIterations = 2;
 const char* const kKappa = "dfsph_kappa";     // m^2/s^2: p / rho of the constant-density solve
 const char* const kKappaV = "dfsph_kappa_v";  // m^2/s^2: the divergence-free solve's
@@ -149,6 +154,7 @@ double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
   const float m = scene_.fluid.particle_mass, h = kernels_.h, h2 = kernels_.h2;
   const float cs = 3.0f * kernels_.spiky_constant(), tiny2 = 1e-12f * h2;
   const float rho0 = scene_.fluid.rest_density, dt = float(dt_d), inv_dt2 = 1.0f / (dt * dt);
+  const float sparse = kSparse * rho0;
   const Vec3* bx = bx_.data();
   const float* psi = bpsi_.data();
   const uint32_t *bb = dfsph_bbegin_.data(), *blist = dfsph_blist_.data();
@@ -180,7 +186,10 @@ double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
           const Vec3 d = xi - bx[blist[k]];
           rate += psi[blist[k]] * spiky_factor(length2(d), h, cs, tiny2) * dot(vi, d);
         }
-        const float src = divergence ? -dt * rate : rho[i] - dt * rate - rho0;
+        // The divergence-free condition is the bulk's: a particle short of neighbours (spray, a
+        // free surface, below kSparse rho0) is left to the density solve and the guards.
+        const float src =
+            divergence ? (rho[i] < sparse ? 0.0f : -dt * rate) : rho[i] - dt * rate - rho0;
         // The projected update and the change it asks for, in density: src where pressure can
         // act, only as far as kappa can come down where the particle is over-pressed.
         const float gain = alpha[i] * inv_dt2;

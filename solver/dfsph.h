@@ -16,8 +16,9 @@
 // projected Jacobi step, so pressure never pulls (free surfaces) and a warm start (0.9 of the
 // last step's kappa, applied first) can come down again. The error is the mean over particles of
 // the change in density each asks for (s_i where pressure can act, as far as kappa can come down
-// where it is over-pressed), a fraction of rho0; each solve makes at least 2 corrections. The
-// constants and why are in solver/dfsph.cpp.
+// where it is over-pressed), a fraction of rho0; each solve makes at least 2 corrections (none
+// below a tenth of the tolerance). The divergence-free solve leaves out particles below 0.9 rho0
+// (spray and free surfaces, short of neighbours). The constants and why are in solver/dfsph.cpp.
 //
 // Kernels: the density is poly6's (as everywhere); the rate D(rho_i)/Dt = sum_j m v_ij . grad W_ij
 // (+ boundary), the factor and the force use the spiky gradient, whose magnitude does not vanish

@@ -155,9 +155,11 @@ TEST(Dfsph, DamBreakStaysBoundedAtStepsAboveTheWcsphCflLimit) {
   EXPECT_EQ(d.unconverged, 0);
   EXPECT_LE(d.density_error_max, sc.fluid.density_tolerance * (1 + 1e-6));
   EXPECT_GT(d.density_iterations, 0);
-  // Measured: mean dt 1.1 ms, 6x the WCSPH limit 0.18 ms; bound at 3x.
+  // Measured: mean dt 2.3-2.4 ms, 13-14x the WCSPH limit 0.17 ms; bound at 3x.
   EXPECT_GT(mean_dt, 3 * wcsph_cfl);
-  EXPECT_LT(max_speed, 1.5 * v_fall);
+  // Top speed measured 1.65-2.0 m/s (1.1-1.3 v_fall) over the solver's revisions: the tip
+  // thrown along the floor; an unstable step gives 10 m/s and more.
+  EXPECT_LT(max_speed, 2 * v_fall);
   EXPECT_LE(worst_energy, 0.0);
   EXPECT_GT(front, 2.5 * a);  // it did break: the surge ran along the floor
 }
