@@ -40,34 +40,40 @@ std::vector<FieldView> Particles::fields() const {
 }
 
 namespace {
+// new[i] = old[order[i]] for n elements of `width` values of T: gathered into the scratch, then
+// copied back, so one buffer serves every array (the cheaper figure per particle in memory;
+// the copy back is a fraction of the gather's time).
 template <class T>
-void gather(std::vector<T>& v, std::span<const uint32_t> order, std::vector<T>& scratch) {
-  scratch.resize(v.size());
-  const std::size_t n = order.size();
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i) scratch[i] = v[order[i]];
-  v.swap(scratch);
+void gather(T* v, std::size_t width, std::span<const uint32_t> order,
+            std::vector<unsigned char>& scratch, int threads) {
+  const long n = static_cast<long>(order.size());
+  const std::size_t bytes = order.size() * width * sizeof(T);
+  if (scratch.size() < bytes) scratch.resize(bytes);
+  T* out = reinterpret_cast<T*>(scratch.data());
+  const uint32_t* o = order.data();
+#pragma omp parallel num_threads(threads) if (n > 16384)
+  {
+#pragma omp for schedule(static)
+    for (long i = 0; i < n; ++i)
+      for (std::size_t c = 0; c < width; ++c) out[i * width + c] = v[o[i] * width + c];
+#pragma omp for schedule(static)
+    for (long i = 0; i < n; ++i)
+      for (std::size_t c = 0; c < width; ++c) v[i * width + c] = out[i * width + c];
+  }
 }
 }  // namespace
 
-void Particles::permute(std::span<const uint32_t> order) {
-  gather(position, order, scratch3_);
-  gather(velocity, order, scratch3_);
-  gather(acceleration, order, scratch3_);
-  gather(density, order, scratch1_);
-  gather(pressure, order, scratch1_);
-  gather(id, order, scratch_id_);
-  for (Extra& e : extras_) {
-    if (e.components == 1) {
-      gather(e.data, order, scratch1_);
-      continue;
-    }
-    std::vector<float> out(e.data.size());
-    const std::size_t c = e.components;
-    for (std::size_t i = 0; i < order.size(); ++i)
-      std::copy_n(&e.data[order[i] * c], c, &out[i * c]);
-    e.data.swap(out);
-  }
+void Particles::permute(std::span<const uint32_t> order, int threads) {
+  // Positions, velocities and accelerations as three floats each.
+  static_assert(sizeof(Vec3) == 3 * sizeof(float));
+  gather(reinterpret_cast<float*>(position.data()), 3, order, scratch_, threads);
+  gather(reinterpret_cast<float*>(velocity.data()), 3, order, scratch_, threads);
+  gather(reinterpret_cast<float*>(acceleration.data()), 3, order, scratch_, threads);
+  gather(density.data(), 1, order, scratch_, threads);
+  gather(pressure.data(), 1, order, scratch_, threads);
+  gather(id.data(), 1, order, scratch_, threads);
+  for (Extra& e : extras_)
+    gather(e.data.data(), std::size_t(e.components), order, scratch_, threads);
 }
 
 }  // namespace sph

@@ -46,7 +46,10 @@ class Particles {
   std::vector<FieldView> fields() const;
 
   // Reorders every per-particle array so that new[i] = old[order[i]]. order is a permutation.
-  void permute(std::span<const uint32_t> order);
+  // threads: OpenMP threads for the copies (the result does not depend on them).
+  void permute(std::span<const uint32_t> order, int threads = 1);
+  // The scratch permute() keeps between calls: one buffer the size of the widest array.
+  std::size_t scratch_bytes() const { return scratch_.capacity(); }
 
  private:
   struct Extra {
@@ -55,9 +58,7 @@ class Particles {
     std::vector<float> data;
   };
   std::vector<Extra> extras_;
-  std::vector<Vec3> scratch3_;
-  std::vector<float> scratch1_;
-  std::vector<int32_t> scratch_id_;
+  std::vector<unsigned char> scratch_;
 };
 
 }  // namespace sph

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <bit>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -13,6 +14,7 @@
 #include <stdexcept>
 
 #include "solver/errors.h"
+#include "solver/neighbours.h"
 
 namespace sph {
 
@@ -143,18 +145,42 @@ void Simulation::find_neighbours() {
   grid_.build(particles_.position);
   // Reordering every step keeps each cell's particles contiguous, so the 27-cell scans below
   // read 9 contiguous runs: worth more than the O(n) gather it costs (see bench/).
-  particles_.permute(grid_.order());
+  particles_.permute(grid_.order(), threads_);
   grid_.mark_reordered();
-  // Split copies of positions and velocities let the neighbour loops run 8 lanes wide.
-  const std::size_t n = particles_.size();
-  for (auto* a : {&px_, &py_, &pz_, &vx_, &vy_, &vz_}) a->resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 x = particles_.position[i], v = particles_.velocity[i];
-    px_[i] = x.x, py_[i] = x.y, pz_[i] = x.z;
-    vx_[i] = v.x, vy_[i] = v.y, vz_[i] = v.z;
-  }
+  // Split copies of the positions let the density pass load eight candidates at once; the
+  // padding lets it load past the last particle (those lanes are masked off).
+  const long n = static_cast<long>(particles_.size());
+  for (auto* a : {&px_, &py_, &pz_}) a->resize(std::size_t(n) + kPad);
+  const Vec3* x = particles_.position.data();
+  float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+#pragma omp parallel for simd num_threads(threads_) if (n > 16384)
+  for (long i = 0; i < n; ++i) px[i] = x[i].x, py[i] = x[i].y, pz[i] = x[i].z;
   times_.neighbours += seconds_since(t0);
 }
+
+#if defined(__AVX2__)
+namespace {
+// For each 8-bit lane mask, the set lanes' numbers packed to the front: a vector permutation
+// that compacts the kept candidates of eight into consecutive slots (left-packing).
+struct PackTable {
+  alignas(64) uint8_t lanes[256][8];
+  constexpr PackTable() : lanes{} {
+    for (int m = 0; m < 256; ++m) {
+      int k = 0;
+      for (int b = 0; b < 8; ++b)
+        if (m >> b & 1) lanes[m][k++] = static_cast<uint8_t>(b);
+    }
+  }
+};
+constexpr PackTable kPack;
+
+float horizontal_sum(__m256 v) {
+  alignas(32) float s[8];
+  _mm256_store_ps(s, v);
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
+}
+}  // namespace
+#endif
 
 void Simulation::compute_density() {
   const auto t0 = SteadyClock::now();
@@ -166,44 +192,85 @@ void Simulation::compute_density() {
   // Work is cut into chunks of particles, each with its own neighbour buffer. What a particle
   // computes does not depend on the chunk or the thread that runs it.
   const std::size_t chunks = std::clamp<std::size_t>(n / 2048, 1, 16 * std::size_t(threads_));
-  chunk_start_.resize(chunks + 1);
-  for (std::size_t q = 0; q <= chunks; ++q) chunk_start_[q] = static_cast<uint32_t>(n * q / chunks);
-  nb_.resize(chunks);
-  nb_begin_.resize(n + 1);
-  nb_end_.resize(chunks);
+  lists_.reset(n, chunks);
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (chunks > 1)
   for (std::size_t q = 0; q < chunks; ++q) {
-    std::vector<uint32_t>& list = nb_[q];
-    std::size_t used = 0;
-    for (uint32_t i = chunk_start_[q]; i < chunk_start_[q + 1]; ++i) {
+    NeighbourLists::Writer writer(lists_, q);
+    for (uint32_t i = lists_.chunk_begin(q); i < lists_.chunk_end(q); ++i) {
       const float xi = px[i], yi = py[i], zi = pz[i];
       uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
       const int runs = grid_.runs({xi, yi, zi}, rb, re);
-      // Room for every candidate, so the loop below stores without checks.
       std::size_t candidates = 0;
       for (int r = 0; r < runs; ++r) candidates += re[r] - rb[r];
-      if (list.size() < used + candidates) list.resize((used + candidates) * 5 / 4);
-      uint32_t* out = list.data() + used;
-      nb_begin_[i] = static_cast<uint32_t>(used);
-      float sum = 0.0f;
+      // Runs ascend, so every candidate lies in [rb[0], re[runs - 1]) (i itself is one).
+      const uint32_t base = runs ? rb[0] : i, span = runs ? re[runs - 1] - 1 - rb[0] : 0;
+      bool wide;
+      uint16_t* out = writer.start(i, base, span, candidates, wide);
+      float sum;
+#if defined(__AVX2__)
+      // Eight candidates at a time: the kept ones (inside the support, not i) are packed to the
+      // front of the vector and stored, and the output advances by their number. The sum is
+      // taken lane by lane, then across lanes in a fixed order, so it depends only on the
+      // candidates' order, never on the thread or chunk.
+      const __m256 xv = _mm256_set1_ps(xi), yv = _mm256_set1_ps(yi), zv = _mm256_set1_ps(zi);
+      const __m256 h2v = _mm256_set1_ps(h2), zero = _mm256_setzero_ps();
+      const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+      const __m256i iv = _mm256_set1_epi32(int(i)), basev = _mm256_set1_epi32(int(base));
+      __m256 acc = zero;
+      for (int r = 0; r < runs; ++r) {
+        const __m256i endv = _mm256_set1_epi32(int(re[r]));
+        for (uint32_t j = rb[r]; j < re[r]; j += 8) {
+          const __m256i jv = _mm256_add_epi32(_mm256_set1_epi32(int(j)), lane);
+          const __m256 valid = _mm256_castsi256_ps(_mm256_cmpgt_epi32(endv, jv));
+          const __m256 dx = _mm256_sub_ps(xv, _mm256_loadu_ps(px + j));
+          const __m256 dy = _mm256_sub_ps(yv, _mm256_loadu_ps(py + j));
+          const __m256 dz = _mm256_sub_ps(zv, _mm256_loadu_ps(pz + j));
+          const __m256 r2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                                          _mm256_mul_ps(dz, dz));
+          const __m256 d = _mm256_sub_ps(h2v, r2);
+          const __m256 in = _mm256_and_ps(_mm256_cmp_ps(d, zero, _CMP_GE_OQ), valid);
+          const __m256 dp = _mm256_and_ps(d, in);
+          acc = _mm256_add_ps(acc, _mm256_mul_ps(_mm256_mul_ps(dp, dp), dp));
+          const __m256 keep = _mm256_andnot_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(jv, iv)), in);
+          const int mask = _mm256_movemask_ps(keep);
+          const __m256i perm = _mm256_cvtepu8_epi32(
+              _mm_loadl_epi64(reinterpret_cast<const __m128i*>(kPack.lanes[mask])));
+          const int kept = std::popcount(unsigned(mask));
+          if (!wide) {
+            const __m256i packed = _mm256_permutevar8x32_epi32(_mm256_sub_epi32(jv, basev), perm);
+            // 32 to 16 bits (values < 65536): packus works per 128-bit half, so gather the
+            // halves' low quadwords together first.
+            const __m256i p16 = _mm256_permute4x64_epi64(_mm256_packus_epi32(packed, packed), 0x08);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm256_castsi256_si128(p16));
+            out += kept;
+          } else {
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(out), _mm256_permutevar8x32_epi32(jv, perm));
+            out += 2 * kept;
+          }
+        }
+      }
+      sum = horizontal_sum(acc);
+#else
+      sum = 0.0f;
       for (int r = 0; r < runs; ++r) {
         for (uint32_t j = rb[r]; j < re[r]; ++j) {
           const float dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
-          // Branch-free (most candidates are outside the support, so a branch would mispredict):
-          // the sign bit of h^2 - r^2 decides whether j is kept.
           const float d = h2 - (dx * dx + dy * dy + dz * dz);
-          const int32_t neg = std::bit_cast<int32_t>(d) >> 31;  // all ones when d < 0
-          const float dp = std::bit_cast<float>(std::bit_cast<int32_t>(d) & ~neg);  // max(d, 0)
-          sum += dp * dp * dp;
-          const uint32_t inside = 1u + static_cast<uint32_t>(neg);
-          *out = j;
-          out += inside & static_cast<uint32_t>(j != i);  // self is in the density, not the list
+          if (!(d >= 0.0f)) continue;
+          sum += d * d * d;
+          if (j == i) continue;  // self is in the density, not the list
+          if (!wide) {
+            *out++ = static_cast<uint16_t>(j - base);
+          } else {
+            std::memcpy(out, &j, sizeof j);
+            out += 2;
+          }
         }
       }
-      used = static_cast<std::size_t>(out - list.data());
+#endif
+      writer.finish(out);
       rho[i] = m * c * sum + (wall_density ? wall_density_(xi, yi, zi) : 0.0f);
     }
-    nb_end_[q] = static_cast<uint32_t>(used);
   }
   const double sec = seconds_since(t0);
   times_.density += sec;
@@ -263,7 +330,9 @@ void Simulation::compute_pressure() {
   }
   if (symmetric_) {
     q_.resize(std::size_t(n));
-    for (long i = 0; i < n; ++i) q_[i] = p[i] / (rho[i] * rho[i]);
+    float* q = q_.data();
+#pragma omp parallel for simd num_threads(threads_) if (n > 16384)
+    for (long i = 0; i < n; ++i) q[i] = p[i] / (rho[i] * rho[i]);
   }
   const double sec = seconds_since(t0);
   times_.density += sec;
@@ -293,7 +362,7 @@ template <bool Symmetric, bool Monaghan, bool Tension>
 void Simulation::compute_accelerations() {
   const auto t0 = SteadyClock::now();
   const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
-  const float *vx = vx_.data(), *vy = vy_.data(), *vz = vz_.data();
+  const Vec3* vel = particles_.velocity.data();
   const float* rho = particles_.density.data();
   const float* p = particles_.pressure.data();
   const float* q = q_.data();
@@ -315,20 +384,105 @@ void Simulation::compute_accelerations() {
   // Coincident particles have no separation direction: push them apart along a fixed axis,
   // signed by id so the pair force stays antisymmetric.
   const float ex = 1.0f / std::sqrt(14.0f), ey = 2.0f * ex, ez = 3.0f * ex;
-  const std::size_t chunks = nb_.size();
+  const std::size_t chunks = lists_.chunks();
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (chunks > 1)
   for (std::size_t c = 0; c < chunks; ++c) {
-    const uint32_t* list = nb_[c].data();
-    const uint32_t last = chunk_start_[c + 1];
-    for (uint32_t i = chunk_start_[c]; i < last; ++i) {
-      const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
+    for (uint32_t i = lists_.chunk_begin(c); i < lists_.chunk_end(c); ++i) {
+      const NeighbourLists::List list = lists_.list(c, i);
+      const float xi = px[i], yi = py[i], zi = pz[i];
+      const float vxi = vel[i].x, vyi = vel[i].y, vzi = vel[i].z;
       const float pi_ = p[i], m_rhoi = m / rho[i];
       [[maybe_unused]] const float qi = Symmetric ? q[i] : 0.0f;
       const int32_t idi = id[i];
-      const uint32_t b = nb_begin_[i], e = i + 1 < last ? nb_begin_[i + 1] : nb_end_[c];
       float ax = 0, ay = 0, az = 0;
       [[maybe_unused]] float nx = 0, ny = 0, nz = 0, lap = 0;
-      for (uint32_t k = b; k < e; ++k) {
+#if defined(__AVX2__)
+      // Eight neighbours at a time, gathered; lanes past the list's end read particle i itself
+      // and are masked off. Lane sums are added across in a fixed order at the end, so a
+      // particle's acceleration depends only on its list, never on the thread or chunk.
+      {
+        using V = __m256;
+        auto set = [](float v) { return _mm256_set1_ps(v); };
+        auto add = [](V a_, V b_) { return _mm256_add_ps(a_, b_); };
+        auto sub = [](V a_, V b_) { return _mm256_sub_ps(a_, b_); };
+        auto mul = [](V a_, V b_) { return _mm256_mul_ps(a_, b_); };
+        const V xv = set(xi), yv = set(yi), zv = set(zi);
+        const V vxv = set(vxi), vyv = set(vyi), vzv = set(vzi);
+        const V hv = set(h), c3v = set(c3), m_rhoiv = set(m_rhoi), zero = _mm256_setzero_ps();
+        const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        const __m256i iv = _mm256_set1_epi32(int(i)), countv = _mm256_set1_epi32(int(list.count));
+        const float* vbase = &vel[0].x;
+        V axv = zero, ayv = zero, azv = zero;
+        [[maybe_unused]] V nxv = zero, nyv = zero, nzv = zero, lapv = zero;
+        for (uint32_t k = 0; k < list.count; k += 8) {
+          const __m256i validi =
+              _mm256_cmpgt_epi32(countv, _mm256_add_epi32(_mm256_set1_epi32(int(k)), lane));
+          const V valid = _mm256_castsi256_ps(validi);
+          const __m256i j = _mm256_blendv_epi8(iv, list.index8(k), validi);
+          const __m256i j3 = _mm256_add_epi32(j, _mm256_add_epi32(j, j));
+          V dx = sub(xv, _mm256_i32gather_ps(px, j, 4));
+          V dy = sub(yv, _mm256_i32gather_ps(py, j, 4));
+          V dz = sub(zv, _mm256_i32gather_ps(pz, j, 4));
+          const V rhoj = _mm256_i32gather_ps(rho, j, 4);
+          const V r2 = add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz));
+          if constexpr (Tension) {
+            const V d = sub(set(h2), r2), vj = _mm256_and_ps(_mm256_div_ps(set(m), rhoj), valid);
+            const V gw = mul(mul(mul(set(-6.0f * c6), d), d), vj);
+            nxv = add(nxv, mul(gw, dx)), nyv = add(nyv, mul(gw, dy)), nzv = add(nzv, mul(gw, dz));
+            lapv = add(lapv, mul(mul(mul(set(-6.0f * c6), d),
+                                     sub(set(3.0f * h2), mul(set(7.0f), r2))), vj));
+          }
+          const V normal = _mm256_cmp_ps(r2, set(tiny2), _CMP_GT_OQ);
+          V r = _mm256_sqrt_ps(r2);
+          V inv_r = _mm256_div_ps(set(1.0f), r);
+          if (_mm256_movemask_ps(_mm256_andnot_ps(normal, valid))) [[unlikely]] {
+            const __m256i idj = _mm256_i32gather_epi32(id, j, 4);
+            const V s = _mm256_blendv_ps(set(1.0f), set(-1.0f), _mm256_castsi256_ps(
+                _mm256_cmpgt_epi32(idj, _mm256_set1_epi32(idi))));
+            dx = _mm256_blendv_ps(mul(s, set(ex)), dx, normal);
+            dy = _mm256_blendv_ps(mul(s, set(ey)), dy, normal);
+            dz = _mm256_blendv_ps(mul(s, set(ez)), dz, normal);
+            r = _mm256_and_ps(r, normal);
+            inv_r = _mm256_blendv_ps(set(1.0f), inv_r, normal);
+          }
+          const V hr = sub(hv, r);
+          const V w = mul(mul(_mm256_div_ps(m_rhoiv, rhoj), c3v), hr);
+          V fp;
+          if constexpr (Symmetric) {
+            const V qj = _mm256_i32gather_ps(q, j, 4);
+            fp = mul(mul(mul(mul(set(m), add(set(qi), qj)), c3v), mul(hr, hr)), inv_r);
+          } else {
+            const V pj = _mm256_i32gather_ps(p, j, 4);
+            fp = mul(mul(mul(mul(w, set(0.5f)), add(set(pi_), pj)), hr), inv_r);
+          }
+          const V vxj = _mm256_i32gather_ps(vbase, j3, 4);
+          const V vyj = _mm256_i32gather_ps(vbase + 1, j3, 4);
+          const V vzj = _mm256_i32gather_ps(vbase + 2, j3, 4);
+          if constexpr (Monaghan) {
+            const V vdotx =
+                add(add(mul(sub(vxv, vxj), dx), mul(sub(vyv, vyj), dy)), mul(sub(vzv, vzj), dz));
+            const V num = mul(mul(_mm256_max_ps(sub(zero, vdotx), zero), set(alpha_c_l)), r);
+            const V den = mul(mul(set(0.5f), add(set(rho[i]), rhoj)), add(r2, set(eps2)));
+            const V pij = _mm256_and_ps(_mm256_div_ps(num, den), normal);
+            fp = add(fp, mul(mul(mul(mul(set(m), pij), c3v), mul(hr, hr)), inv_r));
+            fp = _mm256_and_ps(fp, valid);
+            axv = add(axv, mul(fp, dx)), ayv = add(ayv, mul(fp, dy)), azv = add(azv, mul(fp, dz));
+          } else {
+            fp = _mm256_and_ps(fp, valid);
+            const V fv = _mm256_and_ps(mul(set(mu), w), valid);
+            axv = add(axv, add(mul(fp, dx), mul(fv, sub(vxj, vxv))));
+            ayv = add(ayv, add(mul(fp, dy), mul(fv, sub(vyj, vyv))));
+            azv = add(azv, add(mul(fp, dz), mul(fv, sub(vzj, vzv))));
+          }
+        }
+        ax = horizontal_sum(axv), ay = horizontal_sum(ayv), az = horizontal_sum(azv);
+        if constexpr (Tension) {
+          nx = horizontal_sum(nxv), ny = horizontal_sum(nyv), nz = horizontal_sum(nzv);
+          lap = horizontal_sum(lapv);
+        }
+      }
+#else
+      for (uint32_t k = 0; k < list.count; ++k) {
         const uint32_t j = list[k];
         float dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
         const float r2 = dx * dx + dy * dy + dz * dz;
@@ -361,9 +515,10 @@ void Simulation::compute_accelerations() {
           // -m (p_i + p_j) / (2 rho_i rho_j) grad W.
           fp = w * 0.5f * (pi_ + p[j]) * hr * inv_r;
         }
+        const Vec3 vj = vel[j];
         if constexpr (Monaghan) {
           // Pi_ij > 0 only for approaching pairs (v_ij . x_ij < 0); -m Pi_ij grad W.
-          const float vdotx = (vxi - vx[j]) * dx + (vyi - vy[j]) * dy + (vzi - vz[j]) * dz;
+          const float vdotx = (vxi - vj.x) * dx + (vyi - vj.y) * dy + (vzi - vj.z) * dz;
           const float pij = std::max(-vdotx, 0.0f) * alpha_c_l * r /
                             (0.5f * (rho[i] + rho[j]) * (r2 + eps2)) * (r2 > tiny2 ? 1.0f : 0.0f);
           fp += m * pij * c3 * hr * hr * inv_r;
@@ -373,11 +528,12 @@ void Simulation::compute_accelerations() {
         } else {
           // Viscosity: mu m (v_j - v_i) / (rho_i rho_j) c3 (h - r).
           const float fv = mu * w;
-          ax += fp * dx + fv * (vx[j] - vxi);
-          ay += fp * dy + fv * (vy[j] - vyi);
-          az += fp * dz + fv * (vz[j] - vzi);
+          ax += fp * dx + fv * (vj.x - vxi);
+          ay += fp * dy + fv * (vj.y - vyi);
+          az += fp * dz + fv * (vj.z - vzi);
         }
       }
+#endif
       if constexpr (Tension) {
         lap += -18.0f * c6 * h2 * h2 * m_rhoi;  // self term of the Laplacian (r = 0)
         const float nn = std::sqrt(nx * nx + ny * ny + nz * nz);
@@ -409,7 +565,7 @@ void Simulation::add_boundary_forces() {
   const Vec3* bx = bx_.data();
   const float* psi = bpsi_.data();
   const bool monaghan = monaghan_;
-  const float *vx = vx_.data(), *vy = vy_.data(), *vz = vz_.data();
+  const Vec3* vel = particles_.velocity.data();
   const float friction = scene_.wall_friction;
   const float mu = friction * scene_.fluid.viscosity;
   const float alpha_c_l =
@@ -424,7 +580,7 @@ void Simulation::add_boundary_forces() {
     // would double it; measured on the hydrostatic tank, that stiffer wall kept the fluid
     // jittering at 0.2 m/s where the single term settles to 0.03 m/s.)
     const float qi = p[i] / (rho[i] * rho[i]);
-    const Vec3 vi{vx[i], vy[i], vz[i]};
+    const Vec3 vi = vel[i];
     const float inv_rho2 = 1.0f / (rho[i] * rho[i]);
     Vec3 a{};
     for (int r = 0; r < runs; ++r)
@@ -622,7 +778,7 @@ std::string dt_against_limits(double dt, const StepLimits& lim) {
 }
 
 bool Simulation::any_neighbours() const {
-  return std::any_of(nb_end_.begin(), nb_end_.end(), [](uint32_t used) { return used > 0; });
+  return lists_.any();
 }
 
 void Simulation::refuse_far_above_cfl(double dt) const {
@@ -765,11 +921,10 @@ std::size_t Simulation::memory_bytes() const {
   const Particles& p = particles_;
   std::size_t b = bytes(p.position) + bytes(p.velocity) + bytes(p.acceleration) + bytes(p.density) +
                   bytes(p.pressure) + bytes(p.id);
-  b += p.size() * (sizeof(Vec3) + sizeof(float) + sizeof(int32_t));  // permute()'s scratch
-  for (const auto* a : {&px_, &py_, &pz_, &vx_, &vy_, &vz_}) b += bytes(*a);
-  b += bytes(chunk_start_) + bytes(nb_begin_) + bytes(nb_end_) + bytes(q_);
+  b += p.scratch_bytes();  // permute()'s
+  for (const auto* a : {&px_, &py_, &pz_}) b += bytes(*a);
+  b += lists_.memory_bytes() + bytes(q_);
   b += bytes(bx_) + bytes(bpsi_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
-  for (const auto& l : nb_) b += bytes(l);
   return b + grid_.memory_bytes();
 }
 

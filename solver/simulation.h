@@ -37,6 +37,7 @@
 
 #include "solver/grid.h"
 #include "solver/kernels.h"
+#include "solver/neighbours.h"
 #include "solver/particles.h"
 #include "solver/scene.h"
 
@@ -221,12 +222,13 @@ class Simulation {
   double emitted_ = 0;
   std::vector<std::vector<Vec3>> disc_points_;  // each emitter's disc lattice
   double start_speed_ = 0;  // max |v| at the start of the last step, m/s (for report_fault)
-  std::vector<float> px_, py_, pz_, vx_, vy_, vz_;  // split copies, refreshed every step
-  // Neighbours found by the density pass, reused by the force pass: chunk q covers particles
-  // chunk_start_[q] .. chunk_start_[q+1]; particle i's list is nb_[q][nb_begin_[i] .. next),
-  // the last one's ends at nb_end_[q].
-  std::vector<uint32_t> chunk_start_, nb_begin_, nb_end_;
-  std::vector<std::vector<uint32_t>> nb_;
+  // Split copies of the positions, refreshed every step, kPad floats longer than the particles
+  // so a vector loop may load eight from any particle.
+  static constexpr std::size_t kPad = 8;
+  std::vector<float> px_, py_, pz_;
+  // Neighbours found by the density pass, reused by the later passes of the step: read particle
+  // i's with lists_.list(chunk, i) (solver/neighbours.h).
+  NeighbourLists lists_;
 };
 
 }  // namespace sph
