@@ -14,22 +14,23 @@ UniformGrid::UniformGrid(float radius, int subdivisions, std::size_t max_cells)
     throw std::invalid_argument("UniformGrid: subdivisions must be 1 or 2");
 }
 
-void UniformGrid::build(std::span<const Vec3> points) {
+void UniformGrid::build(std::span<const Vec3> points, int threads) {
   const std::size_t n = points.size();
-  Vec3 lo{0, 0, 0}, hi{0, 0, 0};
-  bool any = false;
-  for (const Vec3& p : points) {
+  const long count_n = static_cast<long>(n);
+  const Vec3* pts = points.data();
+  // Non-finite points are left out of the box (the step checks report them).
+  float lx = INFINITY, ly = INFINITY, lz = INFINITY, hx = -INFINITY, hy = -INFINITY,
+        hz = -INFINITY;
+#pragma omp parallel for num_threads(threads) if (count_n > 16384) \
+    reduction(min : lx, ly, lz) reduction(max : hx, hy, hz)
+  for (long i = 0; i < count_n; ++i) {
+    const Vec3 p = pts[i];
     if (!is_finite(p)) continue;
-    if (!any) {
-      lo = hi = p;
-      any = true;
-      continue;
-    }
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], p[a]);
-      hi[a] = std::max(hi[a], p[a]);
-    }
+    lx = std::min(lx, p.x), ly = std::min(ly, p.y), lz = std::min(lz, p.z);
+    hx = std::max(hx, p.x), hy = std::max(hy, p.y), hz = std::max(hz, p.z);
   }
+  const bool any = lx <= hx;
+  Vec3 lo = any ? Vec3{lx, ly, lz} : Vec3{}, hi = any ? Vec3{hx, hy, hz} : Vec3{};
   for (int a = 0; a < 3; ++a) lo_[a] = lo[a];
   // The cell is the radius unless that would need more than max_cells_ cells.
   double cell = double(radius_) / reach_ * (1.0 + 1e-5);
@@ -47,22 +48,30 @@ void UniformGrid::build(std::span<const Vec3> points) {
 
   start_.assign(cells + 1, 0);
   cell_of_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  uint32_t* cell_of = cell_of_.data();
+#pragma omp parallel for num_threads(threads) if (count_n > 16384)
+  for (long i = 0; i < count_n; ++i) {
     int c[3];
-    cell_coords(points[i], c);
-    const uint32_t k =
-        static_cast<uint32_t>((std::size_t(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0]);
-    cell_of_[i] = k;
-    ++start_[k + 1];
+    cell_coords(pts[i], c);
+    cell_of[i] = static_cast<uint32_t>((std::size_t(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0]);
   }
+  for (std::size_t i = 0; i < n; ++i) ++start_[cell_of[i] + 1];
   std::partial_sum(start_.begin(), start_.end(), start_.begin());
   sorted_.resize(n);
-  std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) sorted_[fill[cell_of_[i]]++] = static_cast<uint32_t>(i);
+  // start_[k] serves as cell k's fill cursor, which leaves it at the cell's end, which is cell
+  // k + 1's start: one shift restores it (no second array of cells).
+  for (std::size_t i = 0; i < n; ++i) sorted_[start_[cell_of[i]]++] = static_cast<uint32_t>(i);
+  std::copy_backward(start_.begin(), start_.end() - 1, start_.end());
+  start_[0] = 0;
 }
 
 void UniformGrid::mark_reordered() {
   std::iota(sorted_.begin(), sorted_.end(), 0u);
+}
+
+void UniformGrid::drop_order() {
+  std::vector<uint32_t>().swap(sorted_);
+  std::vector<uint32_t>().swap(cell_of_);
 }
 
 std::size_t UniformGrid::memory_bytes() const {

@@ -26,12 +26,18 @@ class UniformGrid {
                        std::size_t max_cells = std::size_t(1) << 26);
 
   // Bins the points (bounding box recomputed every call). Coordinates may be negative.
-  void build(std::span<const Vec3> points);
+  // threads: OpenMP threads for the bounding box and the cell numbers (the counting sort itself
+  // is serial); the result does not depend on them.
+  void build(std::span<const Vec3> points, int threads = 1);
 
   // Indices of the points in cell order; after the caller applies it with
   // Particles::permute, call mark_reordered() so runs index the arrays directly.
   std::span<const uint32_t> order() const { return sorted_; }
   void mark_reordered();
+  // For a grid never rebuilt, after mark_reordered(): frees order() and the per-point cell
+  // numbers (8 bytes per point). runs() and for_each_run() still work; for_each_neighbor and
+  // order() do not, until the next build().
+  void drop_order();
 
   // Up to this many runs per query: one per row of cells (5 x 5 when cells are radius / 2).
   static constexpr int kMaxRuns = 25;

@@ -105,7 +105,11 @@ class NeighbourLists {
       wide = span > 0xFFFFu;
       std::vector<uint16_t>& buf = l_.buffers_[q_];
       const std::size_t need = used_ + (wide ? 2 : 1) * candidates + kSlack;
-      if (buf.size() < need) buf.resize(need + need / 8);
+      if (buf.size() < need) {
+        // reserve() takes exactly what it is asked for (resize() alone would double).
+        if (buf.capacity() < need) buf.reserve(need + need / 8);
+        buf.resize(buf.capacity());
+      }
       l_.begin_[i] = static_cast<uint32_t>(used_);
       l_.base_[i] = wide ? kWide : base;
       return buf.data() + used_;

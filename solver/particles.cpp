@@ -1,6 +1,7 @@
 #include "solver/particles.h"
 
 #include <algorithm>
+#include <cstring>
 
 namespace sph {
 
@@ -12,6 +13,16 @@ void Particles::add(Vec3 x, Vec3 v) {
   density.push_back(0.0f);
   pressure.push_back(0.0f);
   for (Extra& e : extras_) e.data.resize(position.size() * e.components, 0.0f);
+}
+
+void Particles::reserve(std::size_t n) {
+  position.reserve(n);
+  velocity.reserve(n);
+  acceleration.reserve(n);
+  density.reserve(n);
+  pressure.reserve(n);
+  id.reserve(n);
+  for (Extra& e : extras_) e.data.reserve(n * e.components);
 }
 
 std::vector<float>& Particles::add_field(const std::string& name, int components) {
@@ -41,39 +52,40 @@ std::vector<FieldView> Particles::fields() const {
 
 namespace {
 // new[i] = old[order[i]] for n elements of `width` values of T: gathered into the scratch, then
-// copied back, so one buffer serves every array (the cheaper figure per particle in memory;
-// the copy back is a fraction of the gather's time).
+// copied back, so one buffer serves every array (the copy back costs a fraction of the gather).
+// The scratch is floats; values of other types go in and out with memcpy.
 template <class T>
-void gather(T* v, std::size_t width, std::span<const uint32_t> order,
-            std::vector<unsigned char>& scratch, int threads) {
+void gather(T* v, std::size_t width, std::span<const uint32_t> order, std::vector<float>& scratch,
+            int threads) {
+  static_assert(sizeof(T) == sizeof(float));
   const long n = static_cast<long>(order.size());
-  const std::size_t bytes = order.size() * width * sizeof(T);
-  if (scratch.size() < bytes) scratch.resize(bytes);
-  T* out = reinterpret_cast<T*>(scratch.data());
+  const std::size_t w = width;
+  if (scratch.size() < order.size() * w) scratch.resize(order.size() * w);
+  float* out = scratch.data();
   const uint32_t* o = order.data();
 #pragma omp parallel num_threads(threads) if (n > 16384)
   {
 #pragma omp for schedule(static)
-    for (long i = 0; i < n; ++i)
-      for (std::size_t c = 0; c < width; ++c) out[i * width + c] = v[o[i] * width + c];
+    for (long i = 0; i < n; ++i) std::memcpy(out + i * w, v + o[i] * w, w * sizeof(T));
 #pragma omp for schedule(static)
-    for (long i = 0; i < n; ++i)
-      for (std::size_t c = 0; c < width; ++c) v[i * width + c] = out[i * width + c];
+    for (long i = 0; i < n; ++i) std::memcpy(v + i * w, out + i * w, w * sizeof(T));
   }
 }
 }  // namespace
 
-void Particles::permute(std::span<const uint32_t> order, int threads) {
+void Particles::permute(std::span<const uint32_t> order, int threads,
+                        std::vector<float>* lent) {
+  std::vector<float>& scratch = lent ? *lent : scratch_;
   // Positions, velocities and accelerations as three floats each.
   static_assert(sizeof(Vec3) == 3 * sizeof(float));
-  gather(reinterpret_cast<float*>(position.data()), 3, order, scratch_, threads);
-  gather(reinterpret_cast<float*>(velocity.data()), 3, order, scratch_, threads);
-  gather(reinterpret_cast<float*>(acceleration.data()), 3, order, scratch_, threads);
-  gather(density.data(), 1, order, scratch_, threads);
-  gather(pressure.data(), 1, order, scratch_, threads);
-  gather(id.data(), 1, order, scratch_, threads);
+  gather(reinterpret_cast<float*>(position.data()), 3, order, scratch, threads);
+  gather(reinterpret_cast<float*>(velocity.data()), 3, order, scratch, threads);
+  gather(reinterpret_cast<float*>(acceleration.data()), 3, order, scratch, threads);
+  gather(density.data(), 1, order, scratch, threads);
+  gather(pressure.data(), 1, order, scratch, threads);
+  gather(id.data(), 1, order, scratch, threads);
   for (Extra& e : extras_)
-    gather(e.data.data(), std::size_t(e.components), order, scratch_, threads);
+    gather(e.data.data(), std::size_t(e.components), order, scratch, threads);
 }
 
 }  // namespace sph

@@ -34,6 +34,8 @@ class Particles {
 
   std::size_t size() const { return position.size(); }
   void add(Vec3 x, Vec3 v);
+  // Room for n particles in every array (no reallocation by add() up to n).
+  void reserve(std::size_t n);
 
   // Registers a float field of `components` values per particle (zero-filled), or returns the
   // existing one of that name. Extra fields follow every reordering.
@@ -46,10 +48,13 @@ class Particles {
   std::vector<FieldView> fields() const;
 
   // Reorders every per-particle array so that new[i] = old[order[i]]. order is a permutation.
-  // threads: OpenMP threads for the copies (the result does not depend on them).
-  void permute(std::span<const uint32_t> order, int threads = 1);
-  // The scratch permute() keeps between calls: one buffer the size of the widest array.
-  std::size_t scratch_bytes() const { return scratch_.capacity(); }
+  // threads: OpenMP threads for the copies (the result does not depend on them). scratch: a
+  // buffer the caller lends (it is overwritten, and grown when it holds fewer floats than the
+  // widest array); without one, permute() keeps its own between calls.
+  void permute(std::span<const uint32_t> order, int threads = 1,
+               std::vector<float>* scratch = nullptr);
+  // The scratch permute() keeps when no buffer is lent.
+  std::size_t scratch_bytes() const { return scratch_.capacity() * sizeof(float); }
 
  private:
   struct Extra {
@@ -58,7 +63,7 @@ class Particles {
     std::vector<float> data;
   };
   std::vector<Extra> extras_;
-  std::vector<unsigned char> scratch_;
+  std::vector<float> scratch_;
 };
 
 }  // namespace sph

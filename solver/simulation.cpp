@@ -70,7 +70,9 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   sound_speed_ = sound_speed(scene_);
   // Fluid lattice points within a spacing of an obstacle (or inside it) are left out: the
   // obstacle's boundary particles stand in for them.
-  for (const Vec3& x : initial_positions(scene_)) {
+  const std::vector<Vec3> lattice = initial_positions(scene_);
+  particles_.reserve(lattice.size());  // exactly, not push_back's doubling (emitters grow it)
+  for (const Vec3& x : lattice) {
     bool blocked = false;
     for (const ObstacleDef& o : scene_.obstacles)
       blocked =
@@ -138,21 +140,24 @@ void Simulation::sample_boundary() {
     });
     bpsi_[b] = static_cast<float>(gamma * rho0 / sum);
   }
+  bgrid_.drop_order();  // the samples never move: only runs() is needed from here on
 }
 
 void Simulation::find_neighbours() {
   const auto t0 = SteadyClock::now();
-  grid_.build(particles_.position);
+  grid_.build(particles_.position, threads_);
   // Reordering every step keeps each cell's particles contiguous, so the 27-cell scans below
-  // read 9 contiguous runs: worth more than the O(n) gather it costs (see bench/).
-  particles_.permute(grid_.order(), threads_);
+  // read 9 contiguous runs: worth more than the O(n) gather it costs (see bench/). The split
+  // copies are about to be rewritten, so they lend permute() its scratch.
+  const long n = static_cast<long>(particles_.size());
+  xyz_stride_ = std::size_t(n) + kPad;
+  xyz_.resize(3 * xyz_stride_);
+  particles_.permute(grid_.order(), threads_, &xyz_);
   grid_.mark_reordered();
   // Split copies of the positions let the density pass load eight candidates at once; the
   // padding lets it load past the last particle (those lanes are masked off).
-  const long n = static_cast<long>(particles_.size());
-  for (auto* a : {&px_, &py_, &pz_}) a->resize(std::size_t(n) + kPad);
   const Vec3* x = particles_.position.data();
-  float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
 #pragma omp parallel for simd num_threads(threads_) if (n > 16384)
   for (long i = 0; i < n; ++i) px[i] = x[i].x, py[i] = x[i].y, pz[i] = x[i].z;
   times_.neighbours += seconds_since(t0);
@@ -185,7 +190,7 @@ float horizontal_sum(__m256 v) {
 void Simulation::compute_density() {
   const auto t0 = SteadyClock::now();
   const std::size_t n = particles_.size();
-  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   float* rho = particles_.density.data();
   const float m = scene_.fluid.particle_mass, h2 = kernels_.h2, c = kernels_.poly6_constant();
   const bool wall_density = scene_.wall_density;
@@ -280,7 +285,7 @@ void Simulation::compute_density() {
 void Simulation::add_boundary_density() {
   const auto t0 = SteadyClock::now();
   const long n = static_cast<long>(particles_.size());
-  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   float* rho = particles_.density.data();
   const float h2 = kernels_.h2, c = kernels_.poly6_constant();
   const Vec3* bx = bx_.data();
@@ -361,7 +366,7 @@ float Simulation::wall_density_(float x, float y, float z) const {
 template <bool Symmetric, bool Monaghan, bool Tension>
 void Simulation::compute_accelerations() {
   const auto t0 = SteadyClock::now();
-  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   const Vec3* vel = particles_.velocity.data();
   const float* rho = particles_.density.data();
   const float* p = particles_.pressure.data();
@@ -556,7 +561,7 @@ void Simulation::compute_accelerations() {
 void Simulation::add_boundary_forces() {
   const auto t0 = SteadyClock::now();
   const long n = static_cast<long>(particles_.size());
-  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   const float* rho = particles_.density.data();
   const float* p = particles_.pressure.data();
   Vec3* acc = particles_.acceleration.data();
@@ -922,7 +927,7 @@ std::size_t Simulation::memory_bytes() const {
   std::size_t b = bytes(p.position) + bytes(p.velocity) + bytes(p.acceleration) + bytes(p.density) +
                   bytes(p.pressure) + bytes(p.id);
   b += p.scratch_bytes();  // permute()'s
-  for (const auto* a : {&px_, &py_, &pz_}) b += bytes(*a);
+  b += bytes(xyz_);
   b += lists_.memory_bytes() + bytes(q_);
   b += bytes(bx_) + bytes(bpsi_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
   return b + grid_.memory_bytes();

@@ -217,15 +217,20 @@ class Simulation {
   std::vector<Vec3> bx_;
   std::vector<float> bpsi_;
   std::vector<float> bnear2_;  // per fluid particle: squared distance to its nearest sample (< h^2)
+  // Cells of edge h (27 per query) rather than h / 2: the samples cover the domain's surface
+  // only, and half-h cells over the whole domain held 36 bytes per fluid particle at 1M
+  // particles (start offsets of 9M mostly empty cells), more than every list.
   UniformGrid bgrid_;
   std::vector<double> discs_;
   double emitted_ = 0;
   std::vector<std::vector<Vec3>> disc_points_;  // each emitter's disc lattice
   double start_speed_ = 0;  // max |v| at the start of the last step, m/s (for report_fault)
-  // Split copies of the positions, refreshed every step, kPad floats longer than the particles
-  // so a vector loop may load eight from any particle.
+  // Split copies of the positions, refreshed every step: x at xyz_[0 ..], y from xyz_stride_,
+  // z from 2 xyz_stride_, each kPad floats longer than the particles so a vector loop may load
+  // eight from any particle.
   static constexpr std::size_t kPad = 8;
-  std::vector<float> px_, py_, pz_;
+  std::vector<float> xyz_;
+  std::size_t xyz_stride_ = 0;
   // Neighbours found by the density pass, reused by the later passes of the step: read particle
   // i's with lists_.list(chunk, i) (solver/neighbours.h).
   NeighbourLists lists_;
