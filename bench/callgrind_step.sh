@@ -25,7 +25,14 @@ SPH_NO_REEXEC=1 valgrind --tool=callgrind --callgrind-out-file="$out/cg.out" \
   "$sph" run cases/dam_break.json -o "$out/run" --threads 1 --quiet \
   --set time.end=0.0006 --set time.frame_interval=0.0006 "${@:2}" >/dev/null 2>&1
 particle_steps=$((8192 * 11))
+# Every solver phase: the Simulation passes, the grid build and the reordering (Particles::permute
+# and the gathers it runs), each OpenMP outlined body on its own line; then their total.
 callgrind_annotate "$out/cg.out" 2>/dev/null |
-  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces)/ {
-      gsub(",", "", $1); name = $0; sub(/.*Simulation::/, "", name); sub(/\(.*/, "", name);
-      printf "%-24s %12d instructions  %8.0f per particle-step\n", name, $1, $1 / ps }'
+  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces|wall_density_)|UniformGrid::build|Particles::permute|namespace\)::gather</ {
+      gsub(",", "", $1); name = $0; sub(/.*\?\?\?:/, "", name); sub(/\(.*/, "", name); sub(/.*::/, "", name);
+      if ($0 ~ /namespace\)::gather</ || $0 ~ /Particles::permute/) name = "permute";
+      if ($0 ~ /UniformGrid::build/) name = "grid build";
+      sum[name] += $1; total += $1 }
+    END { for (k in sum) printf "%8.0f per particle-step %12d instructions  %s\n", sum[k] / ps, sum[k], k;
+          printf "%8.0f per particle-step %12d instructions  %s\n", total / ps, total, "total" }' |
+  sort -nr

@@ -1,14 +1,26 @@
-// Solver throughput: particle-steps per second per thread for the dam break at about 10k, 100k
-// and 1M particles on 1 and 2 threads, and milliseconds per step of the seed box. Uses the same
-// case files and loader as `sph run` (cases/*.json through sph::io::load_case).
+// Solver throughput, the figures behind issue 5's targets and the README's "Performance" table:
+//  * BM_DamBreak: particle-steps per second per thread for the dam break at about 10k, 100k and
+//    1M particles on 1 and 2 threads, and bytes_per_particle, the solver's memory
+//    (Simulation::memory_bytes(), what `sph info` prints) after the timed steps;
+//  * BM_TwoThreads: the 2-thread speed-up, timed as a ratio in one run: a 1-thread and a
+//    2-thread simulation of the same case step in turn, so the machine's load hits both alike;
+//  * BM_SeedBox: milliseconds per step of the seed box.
+// Uses the same case files and loader as `sph run` (cases/*.json through sph::io::load_case).
 //
-//   build/bin/sph_solver_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//   build/bin/sph_solver_bench --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
+//   build/bin/sph_solver_bench --benchmark_filter='BM_TwoThreads' --benchmark_repetitions=3
 //
+// Like `sph run`, it runs itself again with OMP_WAIT_POLICY=passive unless that is set: threads
+// spinning at barriers on a shared 2-core machine made 2 threads slower than 1.
 // Each benchmark first runs warm-up steps so the column has started to collapse (a perfect
 // lattice is the friendliest possible memory layout), then times steps.
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -58,6 +70,7 @@ void BM_DamBreak(benchmark::State& state) {
   state.counters["particles"] = n_particles;
   state.counters["particle_steps_per_s_per_thread"] = benchmark::Counter(
       n_particles * double(state.iterations()) / threads, benchmark::Counter::kIsRate);
+  state.counters["bytes_per_particle"] = double(sim.memory_bytes()) / n_particles;
   const sph::PhaseTimes& p = sim.phase_times();
   state.counters["frac_neighbours"] = p.neighbours / p.total();
   state.counters["frac_density"] = p.density / p.total();
@@ -70,6 +83,40 @@ BENCHMARK(BM_DamBreak)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
+
+// The speed-up of 2 threads over 1: both simulations step alternately, each step timed alone;
+// speedup = (1-thread seconds) / (2-thread seconds) over the same steps (issue 5: >= 1.8 from
+// 100k particles).
+void BM_TwoThreads(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const sph::io::Case c = dam_break(n, static_cast<int>(state.range(1)));
+  sph::Simulation one(c.scene, 1), two(c.scene, 2);
+  const double dt = c.scene.time.dt;
+  for (int i = 0; i < 20; ++i) one.step(dt), two.step(dt);
+  using Clock = std::chrono::steady_clock;
+  double t1 = 0, t2 = 0;
+  for (auto _ : state) {
+    auto a = Clock::now();
+    one.step(dt);
+    auto b = Clock::now();
+    two.step(dt);
+    auto e = Clock::now();
+    t1 += std::chrono::duration<double>(b - a).count();
+    t2 += std::chrono::duration<double>(e - b).count();
+  }
+  const double ps = double(one.particles().size()) * double(state.iterations());
+  state.counters["particles"] = double(one.particles().size());
+  state.counters["speedup"] = t2 > 0 ? t1 / t2 : 0;
+  state.counters["per_thread_1"] = ps / t1;
+  state.counters["per_thread_2"] = ps / t2 / 2;
+}
+// n = 37, 79: 101306 and 986078 particles.
+BENCHMARK(BM_TwoThreads)
+    ->ArgsProduct({{37, 79}, {0}})
+    ->ArgNames({"n", "models"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(4.0);
 
 void BM_SeedBox(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
@@ -88,4 +135,14 @@ BENCHMARK(BM_SeedBox)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  if (!std::getenv("OMP_WAIT_POLICY")) {
+    setenv("OMP_WAIT_POLICY", "passive", 1);
+    execv("/proc/self/exe", argv);  // on failure, go on with the default policy
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

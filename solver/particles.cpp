@@ -54,12 +54,13 @@ namespace {
 // new[i] = old[order[i]] for n elements of `width` values of T: gathered into the scratch, then
 // copied back, so one buffer serves every array (the copy back costs a fraction of the gather).
 // The scratch is floats; values of other types go in and out with memcpy.
-template <class T>
+// W: the width when known at compile time (0: `width`), so the copies inline.
+template <std::size_t W, class T>
 void gather(T* v, std::size_t width, std::span<const uint32_t> order, std::vector<float>& scratch,
             int threads) {
   static_assert(sizeof(T) == sizeof(float));
   const long n = static_cast<long>(order.size());
-  const std::size_t w = width;
+  const std::size_t w = W ? W : width;
   if (scratch.size() < order.size() * w) scratch.resize(order.size() * w);
   float* out = scratch.data();
   const uint32_t* o = order.data();
@@ -78,14 +79,14 @@ void Particles::permute(std::span<const uint32_t> order, int threads,
   std::vector<float>& scratch = lent ? *lent : scratch_;
   // Positions, velocities and accelerations as three floats each.
   static_assert(sizeof(Vec3) == 3 * sizeof(float));
-  gather(reinterpret_cast<float*>(position.data()), 3, order, scratch, threads);
-  gather(reinterpret_cast<float*>(velocity.data()), 3, order, scratch, threads);
-  gather(reinterpret_cast<float*>(acceleration.data()), 3, order, scratch, threads);
-  gather(density.data(), 1, order, scratch, threads);
-  gather(pressure.data(), 1, order, scratch, threads);
-  gather(id.data(), 1, order, scratch, threads);
+  gather<3>(reinterpret_cast<float*>(position.data()), 3, order, scratch, threads);
+  gather<3>(reinterpret_cast<float*>(velocity.data()), 3, order, scratch, threads);
+  gather<3>(reinterpret_cast<float*>(acceleration.data()), 3, order, scratch, threads);
+  gather<1>(density.data(), 1, order, scratch, threads);
+  gather<1>(pressure.data(), 1, order, scratch, threads);
+  gather<1>(id.data(), 1, order, scratch, threads);
   for (Extra& e : extras_)
-    gather(e.data.data(), std::size_t(e.components), order, scratch, threads);
+    gather<0>(e.data.data(), std::size_t(e.components), order, scratch, threads);
 }
 
 }  // namespace sph
