@@ -84,8 +84,8 @@ void check_not_another_case(const std::string& out, const sph::io::Case& c, bool
 
 // Refuses a scene that cannot fit in this machine's memory before allocating any of it.
 void check_memory(const sph::SceneDef& s) {
-  // Measured by `sph info` on the dam break: 233 bytes per particle in the solver's buffers,
-  // plus a particle frame's copy for the writer.
+  // Measured by `sph info` on the dam break: 195 bytes per particle in the solver's buffers at
+  // 1M particles (199 at 8192), plus a particle frame's copy for the writer.
   constexpr double kBytesPerParticle = 300;
   const double n = double(sph::io::particle_count(s));
   const double need = n * kBytesPerParticle;

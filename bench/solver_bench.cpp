@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -32,6 +33,12 @@
 #endif
 
 namespace {
+
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
 
 // The dam break with a column of n x 2n x n particles (2 n^3 in all); h, radius and dt scale
 // with the spacing so the physics per particle is the same at every size.
@@ -65,11 +72,18 @@ void BM_DamBreak(benchmark::State& state) {
   const double dt = c.scene.time.dt;
   const int warmup = n >= 60 ? 20 : 200;
   for (int i = 0; i < warmup; ++i) sim.step(dt);
+  const double cpu0 = process_cpu_seconds();
   for (auto _ : state) sim.step(dt);
+  const double cpu = process_cpu_seconds() - cpu0;
   const double n_particles = double(sim.particles().size());
   state.counters["particles"] = n_particles;
   state.counters["particle_steps_per_s_per_thread"] = benchmark::Counter(
       n_particles * double(state.iterations()) / threads, benchmark::Counter::kIsRate);
+  // The same work over the CPU seconds the process used (all threads): what one core does per
+  // second, whatever else the machine runs (on a shared machine the wall-clock rate also counts
+  // the time other programs held the cores).
+  state.counters["cpu_particle_steps_per_s_per_thread"] =
+      cpu > 0 ? n_particles * double(state.iterations()) / cpu : 0;
   state.counters["bytes_per_particle"] = double(sim.memory_bytes()) / n_particles;
   const sph::PhaseTimes& p = sim.phase_times();
   state.counters["frac_neighbours"] = p.neighbours / p.total();

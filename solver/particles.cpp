@@ -53,40 +53,42 @@ std::vector<FieldView> Particles::fields() const {
 namespace {
 // new[i] = old[order[i]] for n elements of `width` values of T: gathered into the scratch, then
 // copied back, so one buffer serves every array (the copy back costs a fraction of the gather).
-// The scratch is floats; values of other types go in and out with memcpy.
+// The scratch is floats; values of other types go in and out with memcpy. Called inside a
+// parallel region (or outside any, serially): its loops are shared among the region's threads.
 // W: the width when known at compile time (0: `width`), so the copies inline.
 template <std::size_t W, class T>
-void gather(T* v, std::size_t width, std::span<const uint32_t> order, std::vector<float>& scratch,
-            int threads) {
+void gather(T* v, std::size_t width, std::span<const uint32_t> order, float* out) {
   static_assert(sizeof(T) == sizeof(float));
   const long n = static_cast<long>(order.size());
   const std::size_t w = W ? W : width;
-  if (scratch.size() < order.size() * w) scratch.resize(order.size() * w);
-  float* out = scratch.data();
   const uint32_t* o = order.data();
-#pragma omp parallel num_threads(threads) if (n > 16384)
-  {
 #pragma omp for schedule(static)
-    for (long i = 0; i < n; ++i) std::memcpy(out + i * w, v + o[i] * w, w * sizeof(T));
+  for (long i = 0; i < n; ++i) std::memcpy(out + i * w, v + o[i] * w, w * sizeof(T));
 #pragma omp for schedule(static)
-    for (long i = 0; i < n; ++i) std::memcpy(v + i * w, out + i * w, w * sizeof(T));
-  }
+  for (long i = 0; i < n; ++i) std::memcpy(v + i * w, out + i * w, w * sizeof(T));
 }
 }  // namespace
 
 void Particles::permute(std::span<const uint32_t> order, int threads,
                         std::vector<float>* lent) {
   std::vector<float>& scratch = lent ? *lent : scratch_;
-  // Positions, velocities and accelerations as three floats each.
+  std::size_t width = 3;
+  for (const Extra& e : extras_) width = std::max(width, std::size_t(e.components));
+  if (scratch.size() < order.size() * width) scratch.resize(order.size() * width);
+  float* out = scratch.data();
+  // Positions, velocities and accelerations as three floats each. One parallel region for all
+  // the arrays: waking the threads once costs less than once per array.
   static_assert(sizeof(Vec3) == 3 * sizeof(float));
-  gather<3>(reinterpret_cast<float*>(position.data()), 3, order, scratch, threads);
-  gather<3>(reinterpret_cast<float*>(velocity.data()), 3, order, scratch, threads);
-  gather<3>(reinterpret_cast<float*>(acceleration.data()), 3, order, scratch, threads);
-  gather<1>(density.data(), 1, order, scratch, threads);
-  gather<1>(pressure.data(), 1, order, scratch, threads);
-  gather<1>(id.data(), 1, order, scratch, threads);
-  for (Extra& e : extras_)
-    gather<0>(e.data.data(), std::size_t(e.components), order, scratch, threads);
+#pragma omp parallel num_threads(threads) if (order.size() > 16384)
+  {
+    gather<3>(reinterpret_cast<float*>(position.data()), 3, order, out);
+    gather<3>(reinterpret_cast<float*>(velocity.data()), 3, order, out);
+    gather<3>(reinterpret_cast<float*>(acceleration.data()), 3, order, out);
+    gather<1>(density.data(), 1, order, out);
+    gather<1>(pressure.data(), 1, order, out);
+    gather<1>(id.data(), 1, order, out);
+    for (Extra& e : extras_) gather<0>(e.data.data(), std::size_t(e.components), order, out);
+  }
 }
 
 }  // namespace sph

@@ -173,7 +173,8 @@ TEST(Models, BoundaryParticlesCompleteTheDensityAtAWall) {
 // 1%: not met. Measured: gradient 0.983 rho0 g, floor +5.9%, density within 0.73% (Release);
 // 1.064 rho0 g, +7.9%, 0.87% (the ASan build, whose different rounding settles the particles into
 // another packing); averaging over t = 1 .. 2.5 s instead gave 0.909 / 1.000 rho0 g and +3.9 /
-// +6.3%. So at this resolution the figures carry a spread of about +-8% between builds, and the
+// +6.3%. The vectorised passes (branch speed), which add the same terms in another order, gave
+// 0.913 rho0 g, +3.0%, 0.92%, top speed 0.21 m/s (Release). So at this resolution the figures carry a spread of about +-8% between builds, and the
 // bounds below are that spread, not the target: the test guards against the solver losing
 // hydrostatic balance (the seed's models were at 2.6 rho0 g H on the floor), it does not prove 3%.
 TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
