@@ -156,6 +156,10 @@ void Simulation::find_neighbours() {
   grid_.mark_reordered();
   // Split copies of the positions let the density pass load eight candidates at once; the
   // padding lets it load past the last particle (those lanes are masked off).
+  // The force pass reads each neighbour's position and velocity as 16 bytes (transpose8): one
+  // spare Vec3 of capacity keeps the last particle's read inside the allocation.
+  for (std::vector<Vec3>* a : {&particles_.position, &particles_.velocity})
+    if (a->capacity() <= a->size()) a->reserve(a->size() + 1);
   const Vec3* x = particles_.position.data();
   float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
 #pragma omp parallel for simd num_threads(threads_) if (n > 16384)
@@ -178,6 +182,22 @@ struct PackTable {
   }
 };
 constexpr PackTable kPack;
+
+// x, y and z of the eight Vec3 v[j[0]] .. v[j[7]] as three vectors: each Vec3 is read as 16 bytes
+// (its 12 and the next one's x, which the arrays' spare capacity keeps inside the allocation,
+// see find_neighbours), then a 4x4 transpose per half. Cheaper than three gathers.
+inline void transpose8(const Vec3* v, const uint32_t* j, __m256& x, __m256& y, __m256& z) {
+  auto row = [&](int a, int b) {
+    return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(&v[j[a]].x)),
+                                _mm_loadu_ps(&v[j[b]].x), 1);
+  };
+  const __m256 r0 = row(0, 4), r1 = row(1, 5), r2 = row(2, 6), r3 = row(3, 7);
+  const __m256 t0 = _mm256_unpacklo_ps(r0, r1), t1 = _mm256_unpackhi_ps(r0, r1);
+  const __m256 t2 = _mm256_unpacklo_ps(r2, r3), t3 = _mm256_unpackhi_ps(r2, r3);
+  x = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(1, 0, 1, 0));
+  y = _mm256_shuffle_ps(t0, t2, _MM_SHUFFLE(3, 2, 3, 2));
+  z = _mm256_shuffle_ps(t1, t3, _MM_SHUFFLE(1, 0, 1, 0));
+}
 
 float horizontal_sum(__m256 v) {
   alignas(32) float s[8];
@@ -416,7 +436,7 @@ void Simulation::compute_accelerations() {
         const V hv = set(h), c3v = set(c3), m_rhoiv = set(m_rhoi), zero = _mm256_setzero_ps();
         const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
         const __m256i iv = _mm256_set1_epi32(int(i)), countv = _mm256_set1_epi32(int(list.count));
-        const float* vbase = &vel[0].x;
+        const Vec3* pos = particles_.position.data();
         V axv = zero, ayv = zero, azv = zero;
         [[maybe_unused]] V nxv = zero, nyv = zero, nzv = zero, lapv = zero;
         for (uint32_t k = 0; k < list.count; k += 8) {
@@ -424,10 +444,12 @@ void Simulation::compute_accelerations() {
               _mm256_cmpgt_epi32(countv, _mm256_add_epi32(_mm256_set1_epi32(int(k)), lane));
           const V valid = _mm256_castsi256_ps(validi);
           const __m256i j = _mm256_blendv_epi8(iv, list.index8(k), validi);
-          const __m256i j3 = _mm256_add_epi32(j, _mm256_add_epi32(j, j));
-          V dx = sub(xv, _mm256_i32gather_ps(px, j, 4));
-          V dy = sub(yv, _mm256_i32gather_ps(py, j, 4));
-          V dz = sub(zv, _mm256_i32gather_ps(pz, j, 4));
+          alignas(32) uint32_t js[8];
+          _mm256_store_si256(reinterpret_cast<__m256i*>(js), j);
+          V xj, yj, zj, vxj, vyj, vzj;
+          transpose8(pos, js, xj, yj, zj);
+          transpose8(vel, js, vxj, vyj, vzj);
+          V dx = sub(xv, xj), dy = sub(yv, yj), dz = sub(zv, zj);
           const V rhoj = _mm256_i32gather_ps(rho, j, 4);
           const V r2 = add(add(mul(dx, dx), mul(dy, dy)), mul(dz, dz));
           if constexpr (Tension) {
@@ -460,9 +482,6 @@ void Simulation::compute_accelerations() {
             const V pj = _mm256_i32gather_ps(p, j, 4);
             fp = mul(mul(mul(mul(w, set(0.5f)), add(set(pi_), pj)), hr), inv_r);
           }
-          const V vxj = _mm256_i32gather_ps(vbase, j3, 4);
-          const V vyj = _mm256_i32gather_ps(vbase + 1, j3, 4);
-          const V vzj = _mm256_i32gather_ps(vbase + 2, j3, 4);
           if constexpr (Monaghan) {
             const V vdotx =
                 add(add(mul(sub(vxv, vxj), dx), mul(sub(vyv, vyj), dy)), mul(sub(vzv, vzj), dz));
