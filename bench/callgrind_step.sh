@@ -6,10 +6,10 @@
 # At commit "One VTK XML writer" (the seed's models) it printed 3747 (density, of which ~265 the walls.density term
 # and the first step's list growth) and 1087 (forces) per particle-step.
 #
-# With the case's validated models (Tait, symmetric pressure, leap-frog, wall particles) it printed
-# density 3474, boundary density 674, forces 1129, boundary forces 803, integration 146 per
-# particle-step (6263 in all); with the seed's models (the --set line below) 3738 + 1087 + 109 +
-# 24 + 10 = 4968, so the validated models cost 1.26x the seed's per particle-step.
+# Before the vectorised passes (branch speed's base), with every phase counted: the case's validated
+# models (Tait, symmetric pressure, leap-frog, wall particles) 6408 per particle-step, the seed's
+# models (the --set line below) 5155, of which density 3738 and forces 1087. After: 3819 and 2386
+# (density 1619, forces 412); see README "Performance".
 #
 #   bench/callgrind_step.sh [build/bin/sph [--set key=value ...]]
 #   bench/callgrind_step.sh build/bin/sph --set fluid.equation_of_state=muller \
