@@ -111,6 +111,54 @@ TEST(Simulation, PairForcesConserveMomentum) {
   }
 }
 
+// A slab 149 x 149 x 5 particles (111,005): the grid's cells are h / 2 and the slab three cells
+// thick, so every particle's candidates span all three z-layers of cells, at least two thirds
+// of the particles (~74k indices): more than 16 bits hold, so every list is stored wide (32-bit,
+// solver/neighbours.h). The density must still be the sum over every neighbour (checked
+// against all pairs for a sample of particles; float sums in another order: 1e-5 relative), and
+// the pair forces read from those lists must still conserve momentum (the bound of the test
+// above).
+TEST(Simulation, WideNeighbourListsGiveTheDensityAndConserveMomentum) {
+  SceneDef s;
+  s.domain = {{-100, -100, -100}, {100, 100, 100}};
+  s.fluid.rest_density = 20.0f;
+  s.fluid.stiffness = 8.0f;
+  s.fluid.viscosity = 0.5f;
+  s.fluid.clamp_negative_pressure = false;
+  s.particles.spacing = 0.2f;
+  s.particles.radius = 0.1f;
+  s.particles.support_radius = 0.6f;
+  s.particles.blocks = {Box{{0, 0, 0}, {29.9f, 29.9f, 1.1f}}};
+  s.gravity = {0, 0, 0};
+  resolve(s);
+  Simulation sim(s, 2);
+  Particles& p = sim.particles();
+  // Two of the three cell layers hold over 65,535 particles.
+  ASSERT_GT(p.size(), std::size_t(100000));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.position[i] += Vec3{u(rng), u(rng), u(rng)} * 0.04f;
+    p.velocity[i] = Vec3{u(rng), u(rng), u(rng)};
+  }
+  sim.evaluate();
+  const float h = s.particles.support_radius, m = s.fluid.particle_mass;
+  const double c = 315.0 / (64.0 * 3.14159265358979 * std::pow(double(h), 9));
+  for (std::size_t i = 0; i < p.size(); i += 997) {
+    double sum = 0;
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      const Vec3 d = p.position[i] - p.position[j];
+      const double r2 = double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z;
+      if (r2 < double(h) * h) sum += std::pow(double(h) * h - r2, 3);
+    }
+    EXPECT_NEAR(p.density[i], m * c * sum, 1e-5 * m * c * sum) << "particle " << i;
+  }
+  const ForceSums f = force_sums(sim);
+  ASSERT_GT(f.magnitude, 0.0);
+  const double net = std::sqrt(f.net[0] * f.net[0] + f.net[1] * f.net[1] + f.net[2] * f.net[2]);
+  EXPECT_LT(net, 1e-6 * f.magnitude);
+}
+
 // 50 steps: momentum changes only by the rounding above (1e-6 of sum m |a|) times dt, per step,
 // plus the rounding of the float velocities (6e-8 |v| each, random in sign). The cloud spreads
 // but never reaches a wall.
