@@ -63,7 +63,8 @@ ForceSums force_sums(const Simulation& sim) {
 
 // A cloud of 343 particles at random positions (so the pressures vary in sign and size) with
 // random velocities (so viscosity acts), far from any wall, without gravity.
-Simulation random_cloud(uint32_t seed, bool clamp_negative_pressure) {
+// The seed box's fluid (h = 3 spacings) as one block far from any wall, without gravity.
+SceneDef far_block(Box block, bool clamp_negative_pressure) {
   SceneDef s;
   s.domain = {{-100, -100, -100}, {100, 100, 100}};
   s.fluid.rest_density = 20.0f;
@@ -73,10 +74,14 @@ Simulation random_cloud(uint32_t seed, bool clamp_negative_pressure) {
   s.particles.spacing = 0.2f;
   s.particles.radius = 0.1f;
   s.particles.support_radius = 0.6f;
-  s.particles.blocks = {Box{{0, 0, 0}, {1.4f, 1.4f, 1.4f}}};
+  s.particles.blocks = {block};
   s.gravity = {0, 0, 0};
   resolve(s);
-  Simulation sim(s, 1);
+  return s;
+}
+
+Simulation random_cloud(uint32_t seed, bool clamp_negative_pressure) {
+  Simulation sim(far_block(Box{{0, 0, 0}, {1.4f, 1.4f, 1.4f}}, clamp_negative_pressure), 1);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   Particles& p = sim.particles();
@@ -119,18 +124,7 @@ TEST(Simulation, PairForcesConserveMomentum) {
 // the pair forces read from those lists must still conserve momentum (the bound of the test
 // above).
 TEST(Simulation, WideNeighbourListsGiveTheDensityAndConserveMomentum) {
-  SceneDef s;
-  s.domain = {{-100, -100, -100}, {100, 100, 100}};
-  s.fluid.rest_density = 20.0f;
-  s.fluid.stiffness = 8.0f;
-  s.fluid.viscosity = 0.5f;
-  s.fluid.clamp_negative_pressure = false;
-  s.particles.spacing = 0.2f;
-  s.particles.radius = 0.1f;
-  s.particles.support_radius = 0.6f;
-  s.particles.blocks = {Box{{0, 0, 0}, {29.9f, 29.9f, 1.1f}}};
-  s.gravity = {0, 0, 0};
-  resolve(s);
+  const SceneDef s = far_block(Box{{0, 0, 0}, {29.9f, 29.9f, 1.1f}}, false);
   Simulation sim(s, 2);
   Particles& p = sim.particles();
   // Two of the three cell layers hold over 65,535 particles.
