@@ -6,10 +6,10 @@
 # At commit "One VTK XML writer" (the seed's models) it printed 3747 (density, of which ~265 the walls.density term
 # and the first step's list growth) and 1087 (forces) per particle-step.
 #
-# With the case's validated models (Tait, symmetric pressure, leap-frog, wall particles) it printed
-# density 3474, boundary density 674, forces 1129, boundary forces 803, integration 146 per
-# particle-step (6263 in all); with the seed's models (the --set line below) 3738 + 1087 + 109 +
-# 24 + 10 = 4968, so the validated models cost 1.26x the seed's per particle-step.
+# Before the vectorised passes (branch speed's base), with every phase counted: the case's validated
+# models (Tait, symmetric pressure, leap-frog, wall particles) 6408 per particle-step, the seed's
+# models (the --set line below) 5155, of which density 3738 and forces 1087. After: 3819 and 2386
+# (density 1619, forces 412); see README "Performance".
 #
 #   bench/callgrind_step.sh [build/bin/sph [--set key=value ...]]
 #   bench/callgrind_step.sh build/bin/sph --set fluid.equation_of_state=muller \
@@ -25,7 +25,14 @@ SPH_NO_REEXEC=1 valgrind --tool=callgrind --callgrind-out-file="$out/cg.out" \
   "$sph" run cases/dam_break.json -o "$out/run" --threads 1 --quiet \
   --set time.end=0.0006 --set time.frame_interval=0.0006 "${@:2}" >/dev/null 2>&1
 particle_steps=$((8192 * 11))
+# Every solver phase: the Simulation passes, the grid build and the reordering (Particles::permute
+# and the gathers it runs), each OpenMP outlined body on its own line; then their total.
 callgrind_annotate "$out/cg.out" 2>/dev/null |
-  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces)/ {
-      gsub(",", "", $1); name = $0; sub(/.*Simulation::/, "", name); sub(/\(.*/, "", name);
-      printf "%-24s %12d instructions  %8.0f per particle-step\n", name, $1, $1 / ps }'
+  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces|wall_density_)|UniformGrid::build|Particles::permute|namespace\)::gather</ {
+      gsub(",", "", $1); name = $0; sub(/.*\?\?\?:/, "", name); sub(/\(.*/, "", name); sub(/.*::/, "", name);
+      if ($0 ~ /namespace\)::gather</ || $0 ~ /Particles::permute/) name = "permute";
+      if ($0 ~ /UniformGrid::build/) name = "grid build";
+      sum[name] += $1; total += $1 }
+    END { for (k in sum) printf "%8.0f per particle-step %12d instructions  %s\n", sum[k] / ps, sum[k], k;
+          printf "%8.0f per particle-step %12d instructions  %s\n", total / ps, total, "total" }' |
+  sort -nr

@@ -72,7 +72,7 @@ inline float spiky_factor(float r2, float h, float cs, float tiny2) {
 void Simulation::dfsph_prepare() {
   const auto t0 = SteadyClock::now();
   const uint32_t n = static_cast<uint32_t>(particles_.size());
-  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   const float* rho = particles_.density.data();
   const float m = scene_.fluid.particle_mass, h = kernels_.h, h2 = kernels_.h2;
   const float cs = 3.0f * kernels_.spiky_constant(), tiny2 = 1e-12f * h2;
@@ -103,12 +103,13 @@ void Simulation::dfsph_prepare() {
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (blocks > 1)
   for (long q = 0; q < blocks; ++q) {
     const uint32_t lo = uint32_t(q) * kBlock, hi = std::min(n, lo + kBlock);
-    for_each_neighbour_list(lo, hi, [&](uint32_t i, const uint32_t* b, const uint32_t* e) {
+    for_each_neighbour_list(lo, hi, [&](uint32_t i, const NeighbourLists::List& nl) {
       const Vec3 xi{px[i], py[i], pz[i]};
       Vec3 g{};        // -(sum_j m grad W_ij + sum_b psi_b grad W_ib)
       float self = 0;  // sum_j |m grad W_ij|^2
-      for (const uint32_t* k = b; k < e; ++k) {
-        const Vec3 d = xi - Vec3{px[*k], py[*k], pz[*k]};
+      for (uint32_t kk = 0; kk < nl.count; ++kk) {
+        const uint32_t k = nl[kk];
+        const Vec3 d = xi - Vec3{px[k], py[k], pz[k]};
         const float r2 = length2(d), f = m * spiky_factor(r2, h, cs, tiny2);
         g += d * f;
         self += f * f * r2;
@@ -148,7 +149,7 @@ void Simulation::dfsph_non_pressure_forces() {
 
 double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
   const uint32_t n = static_cast<uint32_t>(particles_.size());
-  const float *px = px_.data(), *py = py_.data(), *pz = pz_.data();
+  const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   const float* rho = particles_.density.data();
   Vec3* v = particles_.velocity.data();
   const float m = scene_.fluid.particle_mass, h = kernels_.h, h2 = kernels_.h2;
@@ -175,12 +176,13 @@ double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
     for (long q = 0; q < blocks; ++q) {
       const uint32_t lo = uint32_t(q) * kBlock, hi = std::min(n, lo + kBlock);
       double sum = 0;
-      for_each_neighbour_list(lo, hi, [&](uint32_t i, const uint32_t* b, const uint32_t* e) {
+      for_each_neighbour_list(lo, hi, [&](uint32_t i, const NeighbourLists::List& nl) {
         const Vec3 xi{px[i], py[i], pz[i]}, vi = v[i];
         float rate = 0;  // -D(rho_i)/Dt, kg/(m^3 s)
-        for (const uint32_t* k = b; k < e; ++k) {
-          const Vec3 d = xi - Vec3{px[*k], py[*k], pz[*k]};
-          rate += m * spiky_factor(length2(d), h, cs, tiny2) * dot(vi - v[*k], d);
+        for (uint32_t kk = 0; kk < nl.count; ++kk) {
+          const uint32_t k = nl[kk];
+          const Vec3 d = xi - Vec3{px[k], py[k], pz[k]};
+          rate += m * spiky_factor(length2(d), h, cs, tiny2) * dot(vi - v[k], d);
         }
         for (uint32_t k = bb[i]; k < bb[i + 1]; ++k) {
           const Vec3 d = xi - bx[blist[k]];
@@ -211,13 +213,14 @@ double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (blocks > 1)
     for (long q = 0; q < blocks; ++q) {
       const uint32_t lo = uint32_t(q) * kBlock, hi = std::min(n, lo + kBlock);
-      for_each_neighbour_list(lo, hi, [&](uint32_t i, const uint32_t* b, const uint32_t* e) {
+      for_each_neighbour_list(lo, hi, [&](uint32_t i, const NeighbourLists::List& nl) {
         const Vec3 xi{px[i], py[i], pz[i]};
         const float ki = dkr[i];
         Vec3 a{};
-        for (const uint32_t* k = b; k < e; ++k) {
-          const Vec3 d = xi - Vec3{px[*k], py[*k], pz[*k]};
-          a += d * ((ki + dkr[*k]) * m * spiky_factor(length2(d), h, cs, tiny2));
+        for (uint32_t kk = 0; kk < nl.count; ++kk) {
+          const uint32_t k = nl[kk];
+          const Vec3 d = xi - Vec3{px[k], py[k], pz[k]};
+          a += d * ((ki + dkr[k]) * m * spiky_factor(length2(d), h, cs, tiny2));
         }
         for (uint32_t k = bb[i]; k < bb[i + 1]; ++k) {
           const Vec3 d = xi - bx[blist[k]];
@@ -299,11 +302,6 @@ double Simulation::dfsph_step(double dt_max) {
     const std::vector<float>& kv = particles_.add_field(kKappaV, 1);
     for (uint32_t i = 0; i < n; ++i)
       particles_.pressure[i] = (k[i] + kv[i]) * particles_.density[i];
-  }
-  // The force loop of the next step reads the split copies of the velocities.
-  for (uint32_t i = 0; i < n; ++i) {
-    const Vec3 vi = particles_.velocity[i];
-    vx_[i] = vi.x, vy_[i] = vi.y, vz_[i] = vi.z;
   }
   sec = seconds_since(t0);
   times_.forces += sec;

@@ -1,6 +1,7 @@
 #include "solver/particles.h"
 
 #include <algorithm>
+#include <cstring>
 
 namespace sph {
 
@@ -12,6 +13,16 @@ void Particles::add(Vec3 x, Vec3 v) {
   density.push_back(0.0f);
   pressure.push_back(0.0f);
   for (Extra& e : extras_) e.data.resize(position.size() * e.components, 0.0f);
+}
+
+void Particles::reserve(std::size_t n) {
+  position.reserve(n);
+  velocity.reserve(n);
+  acceleration.reserve(n);
+  density.reserve(n);
+  pressure.reserve(n);
+  id.reserve(n);
+  for (Extra& e : extras_) e.data.reserve(n * e.components);
 }
 
 std::vector<float>& Particles::add_field(const std::string& name, int components) {
@@ -40,33 +51,43 @@ std::vector<FieldView> Particles::fields() const {
 }
 
 namespace {
-template <class T>
-void gather(std::vector<T>& v, std::span<const uint32_t> order, std::vector<T>& scratch) {
-  scratch.resize(v.size());
-  const std::size_t n = order.size();
-#pragma omp simd
-  for (std::size_t i = 0; i < n; ++i) scratch[i] = v[order[i]];
-  v.swap(scratch);
+// new[i] = old[order[i]] for n elements of `width` values of T: gathered into the scratch, then
+// copied back, so one buffer serves every array (the copy back costs a fraction of the gather).
+// The scratch is floats; values of other types go in and out with memcpy. Called inside a
+// parallel region (or outside any, serially): its loops are shared among the region's threads.
+// W: the width when known at compile time (0: `width`), so the copies inline.
+template <std::size_t W, class T>
+void gather(T* v, std::size_t width, std::span<const uint32_t> order, float* out) {
+  static_assert(sizeof(T) == sizeof(float));
+  const long n = static_cast<long>(order.size());
+  const std::size_t w = W ? W : width;
+  const uint32_t* o = order.data();
+#pragma omp for schedule(static)
+  for (long i = 0; i < n; ++i) std::memcpy(out + i * w, v + o[i] * w, w * sizeof(T));
+#pragma omp for schedule(static)
+  for (long i = 0; i < n; ++i) std::memcpy(v + i * w, out + i * w, w * sizeof(T));
 }
 }  // namespace
 
-void Particles::permute(std::span<const uint32_t> order) {
-  gather(position, order, scratch3_);
-  gather(velocity, order, scratch3_);
-  gather(acceleration, order, scratch3_);
-  gather(density, order, scratch1_);
-  gather(pressure, order, scratch1_);
-  gather(id, order, scratch_id_);
-  for (Extra& e : extras_) {
-    if (e.components == 1) {
-      gather(e.data, order, scratch1_);
-      continue;
-    }
-    std::vector<float> out(e.data.size());
-    const std::size_t c = e.components;
-    for (std::size_t i = 0; i < order.size(); ++i)
-      std::copy_n(&e.data[order[i] * c], c, &out[i * c]);
-    e.data.swap(out);
+void Particles::permute(std::span<const uint32_t> order, int threads,
+                        std::vector<float>* lent) {
+  std::vector<float>& scratch = lent ? *lent : scratch_;
+  std::size_t width = 3;
+  for (const Extra& e : extras_) width = std::max(width, std::size_t(e.components));
+  if (scratch.size() < order.size() * width) scratch.resize(order.size() * width);
+  float* out = scratch.data();
+  // Positions, velocities and accelerations as three floats each. One parallel region for all
+  // the arrays: waking the threads once costs less than once per array.
+  static_assert(sizeof(Vec3) == 3 * sizeof(float));
+#pragma omp parallel num_threads(threads) if (order.size() > 16384)
+  {
+    gather<3>(reinterpret_cast<float*>(position.data()), 3, order, out);
+    gather<3>(reinterpret_cast<float*>(velocity.data()), 3, order, out);
+    gather<3>(reinterpret_cast<float*>(acceleration.data()), 3, order, out);
+    gather<1>(density.data(), 1, order, out);
+    gather<1>(pressure.data(), 1, order, out);
+    gather<1>(id.data(), 1, order, out);
+    for (Extra& e : extras_) gather<0>(e.data.data(), std::size_t(e.components), order, out);
   }
 }
 

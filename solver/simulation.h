@@ -41,6 +41,7 @@
 #include "solver/dfsph.h"
 #include "solver/grid.h"
 #include "solver/kernels.h"
+#include "solver/neighbours.h"
 #include "solver/particles.h"
 #include "solver/scene.h"
 
@@ -179,18 +180,16 @@ class Simulation {
   Vec3 momentum() const;          // kg m/s
 
  private:
-  // Calls f(i, begin, end) for lo <= i < hi in order, [begin, end) particle i's neighbours (self
-  // excluded) as the last compute_density() found them. Outside the two passes that write and
-  // read them in simulation.cpp, the one place that knows how the lists are laid out.
+  // Calls f(i, list) for lo <= i < hi in order, list particle i's neighbours (self excluded,
+  // a NeighbourLists::List: count, operator[]) as the last compute_density() found them.
   template <class F>
   void for_each_neighbour_list(uint32_t lo, uint32_t hi, F&& f) const {
-    std::size_t q = std::size_t(std::upper_bound(chunk_start_.begin(), chunk_start_.end(), lo) -
-                                chunk_start_.begin() - 1);
+    if (lo >= hi) return;
+    std::size_t q = 0;
+    while (q + 1 < lists_.chunks() && lo >= lists_.chunk_end(q)) ++q;
     for (uint32_t i = lo; i < hi; ++i) {
-      while (i >= chunk_start_[q + 1]) ++q;
-      const uint32_t* list = nb_[q].data();
-      const uint32_t e = i + 1 < chunk_start_[q + 1] ? nb_begin_[i + 1] : nb_end_[q];
-      f(i, list + nb_begin_[i], list + e);
+      while (i >= lists_.chunk_end(q)) ++q;
+      f(i, lists_.list(q, i));
     }
   }
   void find_neighbours();
@@ -250,17 +249,23 @@ class Simulation {
   std::vector<Vec3> bx_;
   std::vector<float> bpsi_;
   std::vector<float> bnear2_;  // per fluid particle: squared distance to its nearest sample (< h^2)
+  // Cells of edge h (27 per query) rather than h / 2: the samples cover the domain's surface
+  // only, and half-h cells over the whole domain held 36 bytes per fluid particle at 1M
+  // particles (start offsets of 9M mostly empty cells), more than every list.
   UniformGrid bgrid_;
   std::vector<double> discs_;
   double emitted_ = 0;
   std::vector<std::vector<Vec3>> disc_points_;  // each emitter's disc lattice
   double start_speed_ = 0;  // max |v| at the start of the last step, m/s (for report_fault)
-  std::vector<float> px_, py_, pz_, vx_, vy_, vz_;  // split copies, refreshed every step
-  // Neighbours found by the density pass, reused by the force pass: chunk q covers particles
-  // chunk_start_[q] .. chunk_start_[q+1]; particle i's list is nb_[q][nb_begin_[i] .. next),
-  // the last one's ends at nb_end_[q].
-  std::vector<uint32_t> chunk_start_, nb_begin_, nb_end_;
-  std::vector<std::vector<uint32_t>> nb_;
+  // Split copies of the positions, refreshed every step: x at xyz_[0 ..], y from xyz_stride_,
+  // z from 2 xyz_stride_, each kPad floats longer than the particles so a vector loop may load
+  // eight from any particle.
+  static constexpr std::size_t kPad = 8;
+  std::vector<float> xyz_;
+  std::size_t xyz_stride_ = 0;
+  // Neighbours found by the density pass, reused by the later passes of the step: read particle
+  // i's with lists_.list(chunk, i) (solver/neighbours.h).
+  NeighbourLists lists_;
 };
 
 }  // namespace sph

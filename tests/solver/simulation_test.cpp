@@ -63,7 +63,8 @@ ForceSums force_sums(const Simulation& sim) {
 
 // A cloud of 343 particles at random positions (so the pressures vary in sign and size) with
 // random velocities (so viscosity acts), far from any wall, without gravity.
-Simulation random_cloud(uint32_t seed, bool clamp_negative_pressure) {
+// The seed box's fluid (h = 3 spacings) as one block far from any wall, without gravity.
+SceneDef far_block(Box block, bool clamp_negative_pressure) {
   SceneDef s;
   s.domain = {{-100, -100, -100}, {100, 100, 100}};
   s.fluid.rest_density = 20.0f;
@@ -73,10 +74,14 @@ Simulation random_cloud(uint32_t seed, bool clamp_negative_pressure) {
   s.particles.spacing = 0.2f;
   s.particles.radius = 0.1f;
   s.particles.support_radius = 0.6f;
-  s.particles.blocks = {Box{{0, 0, 0}, {1.4f, 1.4f, 1.4f}}};
+  s.particles.blocks = {block};
   s.gravity = {0, 0, 0};
   resolve(s);
-  Simulation sim(s, 1);
+  return s;
+}
+
+Simulation random_cloud(uint32_t seed, bool clamp_negative_pressure) {
+  Simulation sim(far_block(Box{{0, 0, 0}, {1.4f, 1.4f, 1.4f}}, clamp_negative_pressure), 1);
   std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   Particles& p = sim.particles();
@@ -109,6 +114,43 @@ TEST(Simulation, PairForcesConserveMomentum) {
                 1.0);
     }
   }
+}
+
+// A slab 149 x 149 x 5 particles (111,005): the grid's cells are h / 2 and the slab three cells
+// thick, so every particle's candidates span all three z-layers of cells, at least two thirds
+// of the particles (~74k indices): more than 16 bits hold, so every list is stored wide (32-bit,
+// solver/neighbours.h). The density must still be the sum over every neighbour (checked
+// against all pairs for a sample of particles; float sums in another order: 1e-5 relative), and
+// the pair forces read from those lists must still conserve momentum (the bound of the test
+// above).
+TEST(Simulation, WideNeighbourListsGiveTheDensityAndConserveMomentum) {
+  const SceneDef s = far_block(Box{{0, 0, 0}, {29.9f, 29.9f, 1.1f}}, false);
+  Simulation sim(s, 2);
+  Particles& p = sim.particles();
+  // Two of the three cell layers hold over 65,535 particles.
+  ASSERT_GT(p.size(), std::size_t(100000));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.position[i] += Vec3{u(rng), u(rng), u(rng)} * 0.04f;
+    p.velocity[i] = Vec3{u(rng), u(rng), u(rng)};
+  }
+  sim.evaluate();
+  const float h = s.particles.support_radius, m = s.fluid.particle_mass;
+  const double c = 315.0 / (64.0 * 3.14159265358979 * std::pow(double(h), 9));
+  for (std::size_t i = 0; i < p.size(); i += 997) {
+    double sum = 0;
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      const Vec3 d = p.position[i] - p.position[j];
+      const double r2 = double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z;
+      if (r2 < double(h) * h) sum += std::pow(double(h) * h - r2, 3);
+    }
+    EXPECT_NEAR(p.density[i], m * c * sum, 1e-5 * m * c * sum) << "particle " << i;
+  }
+  const ForceSums f = force_sums(sim);
+  ASSERT_GT(f.magnitude, 0.0);
+  const double net = std::sqrt(f.net[0] * f.net[0] + f.net[1] * f.net[1] + f.net[2] * f.net[2]);
+  EXPECT_LT(net, 1e-6 * f.magnitude);
 }
 
 // 50 steps: momentum changes only by the rounding above (1e-6 of sum m |a|) times dt, per step,
