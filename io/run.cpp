@@ -40,10 +40,8 @@ class Log {
   }
   // "warning: s", to the log and to the warnings stream (stderr: shown with --quiet too).
   void warning(const std::string& s) {
-    if (console_ && progress_shown_) *console_ << "\r\033[K" << std::flush;
-    progress_shown_ = false;
+    file_only("warning: " + s);
     if (warnings_) *warnings_ << "warning: " << s << "\n" << std::flush;
-    file_ << "warning: " << s << "\n" << std::flush;
   }
   void line(const std::string& s) {
     if (console_) {
@@ -75,6 +73,13 @@ class Log {
 std::string fixed(double x, int digits) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(digits) << x;
+  return s.str();
+}
+
+// 4 significant digits, exponent when small or large: 1e-09, 0.0001425, 6e-05.
+std::string general(double x) {
+  std::ostringstream s;
+  s << std::setprecision(4) << x;
   return s.str();
 }
 
@@ -428,17 +433,13 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
     log.line("sph " + o.version + ": resuming case " + c.scene.name + " in " + o.out.string() +
              " from " + resume->file.string() + " (frame " + std::to_string(k.frame) +
              ", t = " + fixed(k.state.time, 4) + " s, step " + std::to_string(k.state.steps) + ")");
-    for (const std::string& w : resume->warnings) log.file_only("warning: " + w);  // (said)
+    // (resume_run already printed them to o.warnings as it tried each checkpoint)
+    for (const std::string& w : resume->warnings) log.file_only("warning: " + w);
   } else {
     log.line("sph " + o.version + ": case " + c.scene.name + " (" + c.source.string() + ") -> " +
              o.out.string());
   }
   rep.particles = sim.particles().size();
-  auto general = [](double x) {
-    std::ostringstream t;
-    t << std::setprecision(4) << x;
-    return t.str();
-  };
   log.line(std::to_string(rep.particles) +
            " particles, h = " + fixed(c.scene.particles.support_radius, 4) + " m, " +
            (c.scene.time.adaptive ? "adaptive dt <= " : "dt = ") + general(dt) + " s, frames 0.." +

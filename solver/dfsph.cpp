@@ -1,20 +1,16 @@
 // The DFSPH pressure solver of solver/dfsph.h, as members of Simulation.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
 
+#include "solver/clock.h"
 #include "solver/simulation.h"
 
 namespace sph {
 
 namespace {
-using SteadyClock = std::chrono::steady_clock;
-double seconds_since(SteadyClock::time_point t0) {
-  return std::chrono::duration<double>(SteadyClock::now() - t0).count();
-}
 // Particles per block of the solver's loops. Blocks, not threads, hold the partial sums of the
 // density error, so the sum (and with it the iteration count) is the same on any thread count.
 constexpr uint32_t kBlock = 1024;

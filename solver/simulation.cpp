@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <bit>
-#include <chrono>
 #include <cstring>
 #include <cmath>
 #include <iomanip>
@@ -13,17 +12,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "solver/clock.h"
 #include "solver/errors.h"
 #include "solver/neighbours.h"
 
 namespace sph {
-
-namespace {
-using SteadyClock = std::chrono::steady_clock;
-double seconds_since(SteadyClock::time_point t0) {
-  return std::chrono::duration<double>(SteadyClock::now() - t0).count();
-}
-}  // namespace
 
 const char* model_name(Model m) {
   static constexpr const char* names[] = {"muller pressure (eos)",

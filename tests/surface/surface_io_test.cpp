@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../io/temp_dir.h"
 #include "shapes.h"
 #include "surface/reconstruct.h"
 
@@ -19,13 +20,6 @@ namespace sph {
 namespace {
 
 namespace fs = std::filesystem;
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("sph_surface_io_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 SurfaceMesh blob() {
   const float s = 0.05f, vol = s * s * s;
@@ -48,7 +42,8 @@ std::string slurp(const fs::path& f) {
 }
 
 TEST(SurfaceIo, VtpAndVtuRoundTripExactly) {
-  const fs::path d = fresh_dir("roundtrip");
+  const sph::test::TempDir d_dir("surface-roundtrip");
+  const fs::path d = d_dir.path();
   const SurfaceMesh m = blob();
   ASSERT_GT(m.triangles.size(), 100u);
   for (const char* name : {"a.vtp", "b.vtu"})
@@ -66,7 +61,8 @@ TEST(SurfaceIo, VtpAndVtuRoundTripExactly) {
 }
 
 TEST(SurfaceIo, VtkReadsTheTrianglesAndNormals) {
-  const fs::path d = fresh_dir("vtk");
+  const sph::test::TempDir d_dir("surface-vtk");
+  const fs::path d = d_dir.path();
   const SurfaceMesh m = blob();
   io::write_mesh(m, d / "m.vtp");
   vtkNew<vtkXMLPolyDataReader> r;
@@ -83,7 +79,8 @@ TEST(SurfaceIo, VtkReadsTheTrianglesAndNormals) {
 }
 
 TEST(SurfaceIo, EmptyMeshRoundTrips) {
-  const fs::path d = fresh_dir("empty");
+  const sph::test::TempDir d_dir("surface-empty");
+  const fs::path d = d_dir.path();
   io::write_mesh(SurfaceMesh{}, d / "e.vtp");
   const SurfaceMesh e = io::read_mesh(d / "e.vtp");
   EXPECT_TRUE(e.vertices.empty());
@@ -91,7 +88,8 @@ TEST(SurfaceIo, EmptyMeshRoundTrips) {
 }
 
 TEST(SurfaceIo, PlyAndObjHoldEveryVertexAndTriangle) {
-  const fs::path d = fresh_dir("export");
+  const sph::test::TempDir d_dir("surface-export");
+  const fs::path d = d_dir.path();
   const SurfaceMesh m = blob();
   io::write_mesh(m, d / "m.ply");
   io::write_mesh(m, d / "m.obj");
@@ -125,7 +123,8 @@ TEST(SurfaceIo, PlyAndObjHoldEveryVertexAndTriangle) {
 }
 
 TEST(SurfaceIo, BadFilesAreIoErrors) {
-  const fs::path d = fresh_dir("bad");
+  const sph::test::TempDir d_dir("surface-bad");
+  const fs::path d = d_dir.path();
   EXPECT_THROW(io::write_mesh(blob(), d / "m.stl"), io::IoError);
   EXPECT_THROW(io::read_mesh(d / "missing.vtp"), io::IoError);
   // VTK reports the failure on stderr too: not wanted in the test log.

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../io/temp_dir.h"
 #include "io/run.h"
 #include "io/surface_io.h"
 #include "io/vtk_io.h"
@@ -24,13 +25,6 @@ const char* kCase = R"({
                  "blocks": [ { "min": [0, 0, 0], "max": [2, 4, 2] } ] },
   "time": { "dt": 0.015, "end": 0.6, "frame_interval": 0.3 }
 })";
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("sph_surface_run_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
 
 std::string slurp(const fs::path& f) {
   std::ifstream in(f, std::ios::binary);
@@ -61,7 +55,8 @@ io::Case write_series(const fs::path& out) {
 }
 
 TEST(SurfaceSeries, ReproducesTheSurfaceOfEveryFrame) {
-  const fs::path out = fresh_dir("series");
+  const sph::test::TempDir out_dir("surface-series");
+  const fs::path out = out_dir.path();
   const io::Case c = write_series(out);
   SurfaceDef def;
   def.iso = 0.45f;
@@ -91,7 +86,8 @@ TEST(SurfaceSeries, ReproducesTheSurfaceOfEveryFrame) {
 }
 
 TEST(SurfaceSeries, CheckCertifiesEveryFrameAgainstTheParticles) {
-  const fs::path out = fresh_dir("check");
+  const sph::test::TempDir out_dir("surface-check");
+  const fs::path out = out_dir.path();
   const io::Case c = write_series(out);
   io::surface_series(out, {}, 1, nullptr);
   std::ostringstream console;
@@ -120,7 +116,8 @@ TEST(SurfaceSeries, CheckCertifiesEveryFrameAgainstTheParticles) {
 }
 
 TEST(SurfaceSeries, CheckReportsABrokenFrame) {
-  const fs::path out = fresh_dir("broken");
+  const sph::test::TempDir out_dir("surface-broken");
+  const fs::path out = out_dir.path();
   fs::create_directories(out / "surface");
   SurfaceMesh holed = test::box_mesh({0, 0, 0}, {1, 1, 1});
   holed.triangles.pop_back();
@@ -141,7 +138,8 @@ TEST(SurfaceSeries, CheckReportsABrokenFrame) {
 }
 
 TEST(SurfaceSeries, OverridesAndExtraFormats) {
-  const fs::path out = fresh_dir("extra");
+  const sph::test::TempDir out_dir("surface-extra");
+  const fs::path out = out_dir.path();
   write_series(out);
   const io::Case settings = io::surface_settings(
       out, {"surface.iso=0.45", "surface.smoothing_iterations=5", "surface.extra_format=ply",
@@ -175,7 +173,8 @@ TEST(SurfaceSeries, OverridesAndExtraFormats) {
 }
 
 TEST(SurfaceSeries, BadInputsWriteNothing) {
-  const fs::path out = fresh_dir("bad");
+  const sph::test::TempDir out_dir("surface-bad");
+  const fs::path out = out_dir.path();
   EXPECT_THROW(io::surface_series(out, {}, 1, nullptr), io::IoError);  // no case.json
   io::write_file_atomic(out / "case.json", "{ \"fluid\": { \"rest_density\": -1 } }");
   EXPECT_THROW(io::surface_series(out, {}, 1, nullptr), io::CaseError);
@@ -189,7 +188,8 @@ TEST(SurfaceSeries, BadInputsWriteNothing) {
 }
 
 TEST(SurfaceSeries, ASimulatedRunIsWatertight) {
-  const fs::path out = fresh_dir("simulated");
+  const sph::test::TempDir out_dir("surface-simulated");
+  const fs::path out = out_dir.path();
   io::RunOptions o;
   o.out = out;
   io::run_case(io::parse_case(kCase, "test"), o);
