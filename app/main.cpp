@@ -176,9 +176,12 @@ int cmd_validate(int resolution, const std::string& out, const std::vector<std::
   return kOk;
 }
 
-int cmd_surface(const std::string& out, const std::vector<std::string>& sets, int threads) {
+int cmd_surface(const std::string& out, const std::vector<std::string>& sets, int threads,
+                bool quiet) {
   const sph::io::Case c = sph::io::surface_settings(out, sets);
-  sph::io::surface_series(out, c.surface, threads, &std::cout, c.surface_output);
+  // --quiet: nothing on stdout; OUT/log.txt still gets every line, errors still reach stderr.
+  sph::io::surface_series(out, c.surface, threads, quiet ? nullptr : &std::cout,
+                          c.surface_output);
   return kOk;
 }
 
@@ -270,8 +273,14 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
               << " particles\n";
   }
   const double mib = double(sim.memory_bytes()) / (1024.0 * 1024.0);
-  std::cout << "memory: solver state " << std::setprecision(4) << mib << " MiB ("
-            << (n ? double(sim.memory_bytes()) / double(n) : 0.0) << " bytes/particle)\n";
+  std::cout << "memory: solver state " << std::setprecision(4) << mib << " MiB";
+  // Per particle only where that means something: with a handful of emitted particles the
+  // fixed buffers (grid, boundary samples) would read as kilobytes each.
+  if (n >= 1000)
+    std::cout << " (" << double(sim.memory_bytes()) / double(n) << " bytes/particle)\n";
+  else
+    std::cout << " for " << n << " particle(s) now, mostly fixed buffers (grid, wall and obstacle "
+              << "samples); per-particle figures need at least 1000 particles\n";
   const auto frames = sph::io::frame_times(s.time);
   std::cout << "frames: " << frames.size() << " to t = " << frames.back() << " s, about "
             << std::llround(s.time.end / s.time.dt) << " steps\n";
@@ -391,6 +400,7 @@ int main(int argc, char** argv) {
   surface->add_option("out", folder, "output folder of sph run")->required();
   surface->add_option("--set", sets, "override a surface setting: surface.key=value (repeatable)");
   surface->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 1024));
+  surface->add_flag("--quiet", quiet, "print nothing but errors (OUT/log.txt keeps the lines)");
 
   CLI::App* check = app.add_subcommand(
       "check",
@@ -453,7 +463,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(case_file, out, sets, threads, quiet, force, resume);
     if (*info) return cmd_info(case_file, sets, threads);
-    if (*surface) return cmd_surface(folder, sets, threads);
+    if (*surface) return cmd_surface(folder, sets, threads, quiet);
     if (*check) return cmd_check(folder);
     if (*validate) return cmd_validate(resolution, validate_out, sets, threads, quiet, force);
     if (*tradeoff) return cmd_tradeoff(case_file, varies, sets, bench_out, bench_threads, quiet);

@@ -938,6 +938,9 @@ Case parse_case(const std::string& text, const std::string& source,
 
   Case c;
   c.source = source;
+  // A case.json that sph wrote carries where it came from; a run of it keeps that history.
+  if (auto it = root.find("provenance"); it != root.end() && it->is_object())
+    c.provenance = it->dump();
   Reader r(root, source, overrides);
   describe(r, c);
   check_unknown(root, "", r);
@@ -947,6 +950,11 @@ Case parse_case(const std::string& text, const std::string& source,
 }
 
 Case load_case(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    throw CaseError(file.string() +
+                    ": is a folder, not a case file: give a .json case (e.g. cases/dam_break.json), "
+                    "or OUT/case.json to rerun an earlier run");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw CaseError(file.string() + ": cannot open the case file (does it exist?)");
   std::ostringstream ss;

@@ -50,6 +50,9 @@ struct Case {
   SurfaceDef surface;
   SurfaceOutputDef surface_output;
   std::filesystem::path source;  // the file it came from ("" for text)
+  // The "provenance" object of the file read (JSON text), when sph wrote it: a run of OUT/case.json
+  // records it as its own provenance's "derived_from". "" otherwise.
+  std::string provenance;
 };
 
 // Reads, applies overrides ("key.path=value", value parsed as JSON, else taken as a string),

@@ -101,6 +101,7 @@ std::string provenance(const std::string& version, const Case& c) {
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   nlohmann::json p = {
       {"program", "sph"}, {"version", version}, {"written", date}, {"source", c.source.string()}};
+  if (!c.provenance.empty()) p["derived_from"] = nlohmann::json::parse(c.provenance);
   return p.dump();
 }
 
@@ -605,12 +606,19 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
   // Particle-steps, counted per step (emitters change the count as the run goes).
   const double particle_steps = double(sim.model_stats().count(Model::FixedStep) +
                                        sim.model_stats().count(Model::AdaptiveStep));
-  log.line("done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
-           " frames in " + fixed(rep.wall_seconds, 2) + " s" +
-           (resume ? " (this resumed part: " + std::to_string(rep.steps - steps_before) + " steps)"
-                   : std::string()) +
-           "; " + fixed(particle_steps / std::max(p.total(), 1e-12) / o.threads / 1e6, 2) +
-           " M particle-steps/s per thread");
+  // A resumed run's wall time and rate are this part's alone; the totals are the whole run's.
+  const std::string rate =
+      particle_steps > 0
+          ? "; " + fixed(particle_steps / std::max(p.total(), 1e-12) / o.threads / 1e6, 2) +
+                " M particle-steps/s per thread"
+          : "; nothing left to step (the run had reached time.end)";
+  if (resume)
+    log.line("done: " + std::to_string(rep.steps) + " steps and " + std::to_string(rep.frames) +
+             " frames in all; this resumed part " + std::to_string(rep.steps - steps_before) +
+             " steps in " + fixed(rep.wall_seconds, 2) + " s" + rate);
+  else
+    log.line("done: " + std::to_string(rep.steps) + " steps, " + std::to_string(rep.frames) +
+             " frames in " + fixed(rep.wall_seconds, 2) + " s" + rate);
   log.line("time per phase: " + part("neighbours", p.neighbours) + ", " +
            part("density", p.density) + ", " + part("forces", p.forces) + ", " +
            part("integration", p.integration) + ", " + part("output", rep.output_seconds) +
@@ -626,7 +634,7 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
                   fixed(ms.seconds[k], 2) + " s";
     const DfsphStats& d = ms.dfsph;
     if (d.steps > 0) models += " (" + dfsph_summary(d) + ")";
-    log.line("models: " + models);
+    log.line("models: " + (models.empty() ? std::string("none ran") : models));
     if (sim.emitted_particles() > 0)
       log.line("emitters added " + std::to_string(sim.emitted_particles()) + " particles (" +
                std::to_string(sim.particles().size()) + " at the end)");

@@ -74,6 +74,10 @@ TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
   expect_rejected(run(kSph + " run " + vec.string() + o), {"gravity", "3 numbers"}, out);
   expect_rejected(run(kSph + " run " + (dir_ / "missing.json").string() + o),
                   {"missing.json", "cannot open"}, out);
+  // A folder given for the case file (an earlier run's OUT, say) is named as a folder, not
+  // parsed as broken JSON.
+  expect_rejected(run(kSph + " run " + (kSource / "cases").string() + o),
+                  {"cases", "is a folder, not a case file", "case.json"}, out);
   expect_rejected(run(kSph + " run " + seed() + o + " --threads 0"), {"threads"}, out);
 }
 
@@ -262,6 +266,12 @@ TEST_F(Cli, RunWritesResolvedCaseLogAndSeries) {
           .status,
       0);
   EXPECT_EQ(slurp(out / "particles/000003.vtu"), slurp(again / "particles/000003.vtu"));
+  // The rerun's provenance names OUT/case.json and keeps the original's under derived_from.
+  const std::string rerun = slurp(again / "case.json");
+  const std::size_t derived = rerun.find("\"derived_from\"");
+  ASSERT_NE(derived, std::string::npos) << rerun;
+  EXPECT_NE(rerun.find("seed_box.json", derived), std::string::npos) << rerun;
+  EXPECT_NE(rerun.find((out / "case.json").string()), std::string::npos) << rerun;
   // log.txt holds what the run printed, timings included.
   EXPECT_NE(slurp(out / "log.txt").find("time per phase"), std::string::npos);
 }
@@ -292,6 +302,12 @@ TEST_F(Cli, InfoReportsLimitsAndWarnsWhenDtExceedsOne) {
   for (const char* w : {"particles: 8192", "bytes/particle", "CFL", "viscous", "force",
                         "within every limit", "fluid.stiffness"})
     EXPECT_NE(ok.out.find(w), std::string::npos) << w << " in " << ok.out;
+  // A case that starts empty (its emitter fills it) gets no per-particle memory figure: over
+  // a handful of particles the fixed buffers would read as kilobytes each.
+  const Result empty = run(kSph + " info " + (kSource / "cases/pour_into_glass.json").string());
+  ASSERT_EQ(empty.status, 0) << empty.out;
+  EXPECT_EQ(empty.out.find("bytes/particle"), std::string::npos) << empty.out;
+  EXPECT_NE(empty.out.find("per-particle figures need"), std::string::npos) << empty.out;
   const Result warn = run(kSph + " info " + (kSource / "cases/seed_box_dt005.json").string());
   ASSERT_EQ(warn.status, 0) << warn.out;
   EXPECT_NE(warn.out.find("warning: time.dt = 0.05 s exceeds"), std::string::npos) << warn.out;
@@ -320,8 +336,11 @@ TEST_F(Cli, SurfaceRunCheckAndResurfaceAgree) {
   fs::create_directories(copy);
   for (const char* f : {"case.json", "particles.pvd"}) fs::copy_file(out / f, copy / f);
   fs::copy(out / "particles", copy / "particles");
-  const Result again = run(kSph + " surface " + copy.string());
+  // --quiet: nothing on stdout, the lines still in log.txt.
+  const Result again = run("{ " + kSph + " surface " + copy.string() + " --quiet 2>/dev/null; }");
   ASSERT_EQ(again.status, 0) << again.out;
+  EXPECT_EQ(again.out, "");
+  EXPECT_NE(slurp(copy / "log.txt").find("surface"), std::string::npos);
   for (const char* f : {"surface/000000.vtp", "surface/000001.vtp", "surface/000002.vtp"})
     EXPECT_EQ(slurp(out / f), slurp(copy / f)) << f << " differs";
 

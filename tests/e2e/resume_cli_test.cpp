@@ -88,6 +88,15 @@ TEST_F(ResumeCli, ResumeAfterSigkillWritesTheUninterruptedBytes) {
   const std::string log = slurp(out / "log.txt");
   EXPECT_LT(log.find("sph "), log.find("resuming case dam_break")) << log;
   EXPECT_NE(log.find("done:"), std::string::npos) << log;
+  // Its summary keeps the whole run's totals apart from this part's steps and time.
+  EXPECT_NE(resumed.out.find("steps and 21 frames in all; this resumed part "), std::string::npos)
+      << resumed.out;
+  // Resuming a run that has ended steps nothing and says so (no rate of 0 particle-steps/s).
+  const Result again = run(kSph + " run --resume " + out.string());
+  ASSERT_EQ(again.status, 0) << again.out;
+  EXPECT_NE(again.out.find("this resumed part 0 steps"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("nothing left to step"), std::string::npos) << again.out;
+  EXPECT_EQ(again.out.find("particle-steps/s"), std::string::npos) << again.out;
 }
 
 TEST_F(ResumeCli, WhatResumeRefusesIsBadInput) {
