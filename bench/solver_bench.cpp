@@ -4,6 +4,8 @@
 //    (Simulation::memory_bytes(), what `sph info` prints) after the timed steps;
 //  * BM_TwoThreads: the 2-thread speed-up, timed as a ratio in one run: a 1-thread and a
 //    2-thread simulation of the same case step in turn, so the machine's load hits both alike;
+//    beside it the machine's ceiling (two independent 1-thread simulations stepping at once) and
+//    each phase's own speed-up;
 //  * BM_SeedBox: milliseconds per step of the seed box.
 // Uses the same case files and loader as `sph run` (cases/*.json through sph::io::load_case).
 //
@@ -23,6 +25,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "io/case.h"
@@ -104,11 +107,12 @@ BENCHMARK(BM_DamBreak)
 void BM_TwoThreads(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const sph::io::Case c = dam_break(n, static_cast<int>(state.range(1)));
-  sph::Simulation one(c.scene, 1), two(c.scene, 2);
+  sph::Simulation one(c.scene, 1), two(c.scene, 2), pair_a(c.scene, 1), pair_b(c.scene, 1);
   const double dt = c.scene.time.dt;
-  for (int i = 0; i < 20; ++i) one.step(dt), two.step(dt);
+  for (int i = 0; i < 20; ++i) one.step(dt), two.step(dt), pair_a.step(dt), pair_b.step(dt);
   using Clock = std::chrono::steady_clock;
-  double t1 = 0, t2 = 0;
+  const sph::PhaseTimes p1 = one.phase_times(), p2 = two.phase_times();
+  double t1 = 0, t2 = 0, t_pair = 0;
   for (auto _ : state) {
     auto a = Clock::now();
     one.step(dt);
@@ -117,12 +121,35 @@ void BM_TwoThreads(benchmark::State& state) {
     auto e = Clock::now();
     t1 += std::chrono::duration<double>(b - a).count();
     t2 += std::chrono::duration<double>(e - b).count();
+    // The machine's own ceiling: two independent 1-thread simulations at once, each on its own
+    // thread, share nothing but the hardware (caches, memory bandwidth, and on a virtual machine
+    // whatever the host's cores share). No parallel code can beat their throughput.
+    auto f = Clock::now();
+    std::thread side([&] { pair_b.step(dt); });
+    pair_a.step(dt);
+    side.join();
+    t_pair += std::chrono::duration<double>(Clock::now() - f).count();
   }
   const double ps = double(one.particles().size()) * double(state.iterations());
   state.counters["particles"] = double(one.particles().size());
   state.counters["speedup"] = t2 > 0 ? t1 / t2 : 0;
+  // Two steps' work in t_pair against one step's in t1: 2 when the two cores do not slow each
+  // other down. speedup / ceiling is what the solver's threading achieves of what the machine
+  // allows.
+  state.counters["ceiling"] = t_pair > 0 ? 2 * t1 / t_pair : 0;
   state.counters["per_thread_1"] = ps / t1;
   state.counters["per_thread_2"] = ps / t2 / 2;
+  // Each phase's own speed-up: which one keeps the whole from scaling.
+  const sph::PhaseTimes q1 = one.phase_times(), q2 = two.phase_times();
+  auto ratio = [](double a, double b) { return b > 0 ? a / b : 0; };
+  state.counters["speedup_neighbours"] =
+      ratio(q1.neighbours - p1.neighbours, q2.neighbours - p2.neighbours);
+  state.counters["speedup_density"] = ratio(q1.density - p1.density, q2.density - p2.density);
+  state.counters["speedup_forces"] = ratio(q1.forces - p1.forces, q2.forces - p2.forces);
+  state.counters["speedup_integration"] =
+      ratio(q1.integration - p1.integration, q2.integration - p2.integration);
+  state.counters["frac_1_neighbours"] = (q1.neighbours - p1.neighbours) / t1;
+  state.counters["frac_1_integration"] = (q1.integration - p1.integration) / t1;
 }
 // n = 37, 79: 101306 and 986078 particles.
 BENCHMARK(BM_TwoThreads)
