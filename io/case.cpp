@@ -111,6 +111,8 @@ void describe(V& v, Case& c) {
   v.boxes("particles.blocks", s.particles.blocks, "m", "boxes filled with fluid at t = 0");
   v.vec3("particles.initial_velocity", s.particles.initial_velocity, "m/s", Range{-1e5, 1e5},
          "velocity of every particle at t = 0");
+  v.text("particles.precision", s.particles.precision, {"float", "double"},
+         "positions and velocities integrated in float, or in double (interactions stay float)");
   v.obstacles("obstacles", s.obstacles, "m", "solids in the domain: box, sphere, cylinder, mesh");
   v.vec3("gravity", s.gravity, "m/s^2", Range{-1e5, 1e5}, "gravitational acceleration (y is up)");
   v.number("walls.damping", s.wall_damping, "1", Range{0, 1},
@@ -710,6 +712,10 @@ void check_consistency(const Case& c, const Reader& r) {
         "fluid.pressure_solver = \"dfsph\" needs boundary particles on the walls: set "
         "walls.particles = true (reflecting walls alone, walls.particles = false, give the "
         "incompressible solve no wall to push against)");
+  if (s.fluid.pressure_solver == "dfsph" && s.particles.precision == "double")
+    r.fail(
+        "particles.precision = \"double\" works with fluid.pressure_solver = \"wcsph\" only: "
+        "dfsph's pressure solve updates the velocities in float; use \"float\" with dfsph");
   if (s.fluid.pressure_solver == "dfsph" && s.fluid.viscosity_model == "monaghan")
     r.fail(
         "fluid.pressure_solver = \"dfsph\" has no speed of sound, which "

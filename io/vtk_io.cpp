@@ -119,6 +119,7 @@ void write_particles(const Particles& particles, const fs::path& file, ParticleF
   }
 
   for (const FieldView& f : particles.fields()) {
+    if (!f.written) continue;
     vtkSmartPointer<vtkDataArray> arr;
     const std::size_t c = f.components;
     if (f.type == FieldView::Type::Float32) {

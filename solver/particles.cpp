@@ -25,10 +25,10 @@ void Particles::reserve(std::size_t n) {
   for (Extra& e : extras_) e.data.reserve(n * e.components);
 }
 
-std::vector<float>& Particles::add_field(const std::string& name, int components) {
+std::vector<float>& Particles::add_field(const std::string& name, int components, bool written) {
   for (Extra& e : extras_)
     if (e.name == name) return e.data;
-  extras_.push_back({name, components, std::vector<float>(size() * components, 0.0f)});
+  extras_.push_back({name, components, std::vector<float>(size() * components, 0.0f), written});
   return extras_.back().data;
 }
 
@@ -46,7 +46,7 @@ std::vector<FieldView> Particles::fields() const {
       {"id", 1, FieldView::Type::Int32, id.data()},
   };
   for (const Extra& e : extras_)
-    out.push_back({e.name, e.components, FieldView::Type::Float32, e.data.data()});
+    out.push_back({e.name, e.components, FieldView::Type::Float32, e.data.data(), e.written});
   return out;
 }
 

@@ -20,6 +20,9 @@ struct FieldView {
   int components = 1;
   Type type = Type::Float32;
   const void* data = nullptr;
+  // False for solver state that is no output (the low parts of particles.precision = "double"):
+  // checkpoints carry it, particle files leave it out.
+  bool written = true;
 };
 
 class Particles {
@@ -38,8 +41,9 @@ class Particles {
   void reserve(std::size_t n);
 
   // Registers a float field of `components` values per particle (zero-filled), or returns the
-  // existing one of that name. Extra fields follow every reordering.
-  std::vector<float>& add_field(const std::string& name, int components);
+  // existing one of that name. Extra fields follow every reordering. written = false: state
+  // for checkpoints only, left out of particle files (FieldView::written).
+  std::vector<float>& add_field(const std::string& name, int components, bool written = true);
   // A registered field's values, or nullptr when no field has that name.
   const std::vector<float>* find_field(const std::string& name) const;
 
@@ -53,6 +57,12 @@ class Particles {
   // widest array); without one, permute() keeps its own between calls.
   void permute(std::span<const uint32_t> order, int threads = 1,
                std::vector<float>* scratch = nullptr);
+  // The registered fields' values, by capacity.
+  std::size_t field_bytes() const {
+    std::size_t b = 0;
+    for (const Extra& e : extras_) b += e.data.capacity() * sizeof(float);
+    return b;
+  }
   // The scratch permute() keeps when no buffer is lent.
   std::size_t scratch_bytes() const { return scratch_.capacity() * sizeof(float); }
 
@@ -61,6 +71,7 @@ class Particles {
     std::string name;
     int components;
     std::vector<float> data;
+    bool written;
   };
   std::vector<Extra> extras_;
   std::vector<float> scratch_;

@@ -103,6 +103,11 @@ struct ParticlesDef {
   std::vector<Box> blocks;
   // Velocity of every particle at t = 0, m/s.
   Vec3 initial_velocity{0, 0, 0};
+  // "float": positions and velocities are floats (24 bits: a step's move v dt below 6e-8 of a
+  // coordinate is rounded away). "double": the integrator keeps them in double (a float plus a
+  // float low part, about 48 bits; 24 more bytes per particle); densities, pressures and the
+  // interaction passes stay float, on the rounded positions.
+  std::string precision = "float";
 };
 
 struct TimeDef {

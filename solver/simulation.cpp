@@ -34,7 +34,8 @@ const char* model_name(Model m) {
                                           "adaptive step",
                                           "trapezoid integrator",
                                           "leapfrog integrator",
-                                          "dfsph pressure solver"};
+                                          "dfsph pressure solver",
+                                          "double precision state"};
   static_assert(std::size(names) == std::size_t(Model::kCount));
   return names[int(m)];
 }
@@ -63,6 +64,7 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   leapfrog_ = scene_.time.integrator == "leapfrog";
   sound_speed_ = sound_speed(scene_);
   if (f.pressure_solver == "dfsph") dfsph_init();
+  double_ = scene_.particles.precision == "double";
   // Fluid lattice points within a spacing of an obstacle (or inside it) are left out: the
   // obstacle's boundary particles stand in for them.
   const std::vector<Vec3> lattice = initial_positions(scene_);
@@ -73,6 +75,11 @@ Simulation::Simulation(const SceneDef& scene, int threads)
       blocked =
           blocked || (o.shape && o.shape->signed_distance(x, nullptr) < scene_.particles.spacing);
     if (!blocked) particles_.add(x, scene_.particles.initial_velocity);
+  }
+  // The low parts start at zero: the lattice's float positions are the exact initial state.
+  if (double_) {
+    particles_.add_field(kPositionLow, 3, false);
+    particles_.add_field(kVelocityLow, 3, false);
   }
   for (const EmitterDef& e : scene_.emitters) {
     disc_points_.push_back(emitter_disc(e, scene_.particles.spacing));
@@ -628,20 +635,156 @@ void Simulation::add_boundary_forces() {
   count(Model::BoundaryParticles, sec, n);
 }
 
+namespace {
+// How the integrator reads and writes a particle's position and velocity. FloatState: the
+// particle arrays themselves (particles.precision = "float"). DoubleState: each value is the
+// float in the array plus a float low part (the fields kPositionLow, kVelocityLow), added in
+// double: about 48 significant bits, so a step's small increment v dt is not rounded away
+// against a large coordinate (Vec3 alone keeps 24 bits: 6e-8 of the coordinate).
+struct FloatState {
+  using V = Vec3;
+  using R = float;
+  Vec3* x;
+  Vec3* v;
+  V x_at(long i) const { return x[i]; }
+  V v_at(long i) const { return v[i]; }
+  void store_x(long i, V a) const { x[i] = a; }
+  void store_v(long i, V a) const { v[i] = a; }
+  static Vec3 narrow(V a) { return a; }
+};
+struct DoubleState {
+  using V = Vec3d;
+  using R = double;
+  Vec3* x;
+  Vec3* v;
+  float* x_low;  // 3 floats per particle
+  float* v_low;
+  static Vec3d sum(Vec3 hi, const float* lo) {
+    return {double(hi.x) + lo[0], double(hi.y) + lo[1], double(hi.z) + lo[2]};
+  }
+  // The nearest float, and what it misses (rounded to float: the pair keeps about 48 bits).
+  static void split(V a, Vec3& hi, float* lo) {
+    hi = Vec3(a);
+    lo[0] = float(a.x - hi.x), lo[1] = float(a.y - hi.y), lo[2] = float(a.z - hi.z);
+  }
+  V x_at(long i) const { return sum(x[i], x_low + 3 * i); }
+  V v_at(long i) const { return sum(v[i], v_low + 3 * i); }
+  void store_x(long i, V a) const { split(a, x[i], x_low + 3 * i); }
+  void store_v(long i, V a) const { split(a, v[i], v_low + 3 * i); }
+  static Vec3 narrow(V a) { return Vec3(a); }
+};
+
+// What advance() needs besides the state: the arrays it reads, the walls and the obstacles.
+struct AdvanceInput {
+  const Vec3* acc;
+  const float* rho;
+  const int32_t* id;
+  long n;
+  double dt;
+  int mode;
+  float r, damping, guard_base, vmax2;
+  Box wall, dom;
+  const std::vector<const Shape*>* obstacles;
+  const std::vector<Box>* reach;
+  std::size_t n_obstacles;
+  const float* near2;
+  std::size_t n_near;
+  int threads;
+};
+struct AdvanceFaults {
+  int32_t bad_value, outside, too_fast;
+  float start_v2;
+};
+
+template <class State>
+AdvanceFaults advance_particles(const State& st, const AdvanceInput& in) {
+  using V = typename State::V;
+  using R = typename State::R;
+  const long n = in.n;
+  const int mode = in.mode;
+  const R dt = static_cast<R>(in.dt);
+  const Vec3* acc = in.acc;
+  const float r = in.r, damping = in.damping, vmax2 = in.vmax2;
+  const bool check = mode != 1;
+  // The step check rides along: the lowest id with each kind of fault, the same on any
+  // number of threads.
+  constexpr int32_t none = std::numeric_limits<int32_t>::max();
+  int32_t bad_value = none, outside = none, too_fast = none;
+  float start_v2 = 0;
+#pragma omp parallel for num_threads(in.threads) schedule(static) \
+    reduction(min                                               \
+              : bad_value, outside, too_fast) reduction(max     \
+                                                        : start_v2) if (n > 4096)
+  for (long i = 0; i < n; ++i) {
+    const V x_old = st.x_at(i), v_old = st.v_at(i), a = V(acc[i]);
+    V xn = x_old, vn;
+    if (mode != 2) start_v2 = std::max(start_v2, length2(st.v[i]));
+    if (mode == 0) {
+      vn = v_old + a * dt;
+      xn = x_old + (v_old + vn) * (R(0.5) * dt);
+    } else if (mode == 1) {
+      vn = v_old + a * (R(0.5) * dt);
+      xn = x_old + vn * dt;
+    } else {
+      vn = v_old + a * (R(0.5) * dt);
+    }
+    if (mode != 2) {
+      for (int k = 0; k < 3; ++k) {
+        if (xn[k] < in.wall.min[k]) {
+          xn[k] = in.wall.min[k];
+          if (vn[k] < R(0)) vn[k] = -damping * vn[k];
+        } else if (xn[k] > in.wall.max[k]) {
+          xn[k] = in.wall.max[k];
+          if (vn[k] > R(0)) vn[k] = -damping * vn[k];
+        }
+      }
+      // Obstacles: a particle closer than its radius goes back out along the normal, and its
+      // inward normal velocity is reflected and damped like a wall's.
+      // Only particles that were near a boundary sample can have reached a solid: the exact
+      // distance of a mesh costs microseconds, and most particles stay a spacing away.
+      const float reach_i = in.guard_base + std::sqrt(float(length2(vn))) * float(dt);
+      const bool near = std::size_t(i) >= in.n_near || in.near2[i] < reach_i * reach_i;
+      for (std::size_t o = 0; near && o < in.n_obstacles; ++o) {
+        if (!(*in.reach)[o].contains(xn)) continue;
+        Vec3 normal;
+        const float d = (*in.obstacles)[o]->signed_distance(State::narrow(xn), &normal);
+        if (d >= r) continue;
+        xn += V(normal * (r - d));
+        const auto vn_n = dot(vn, V(normal));
+        if (vn_n < R(0)) vn -= V(normal) * ((R(1) + R(damping)) * vn_n);
+      }
+      st.store_x(i, xn);
+    }
+    st.store_v(i, vn);
+    if (!check) continue;
+    if (!is_finite(xn) || !is_finite(vn) || !std::isfinite(in.rho[i]))
+      bad_value = std::min(bad_value, in.id[i]);
+    else if (!in.dom.contains(xn))
+      outside = std::min(outside, in.id[i]);
+    else if (length2(vn) > vmax2)
+      too_fast = std::min(too_fast, in.id[i]);
+  }
+  return {bad_value, outside, too_fast, start_v2};
+}
+}  // namespace
+
 // mode 0: the trapezoid step; 1: leap-frog's kick and drift; 2: leap-frog's closing kick.
 void Simulation::advance(double dt_d, int mode) {
   const auto t0 = SteadyClock::now();
-  const long n = static_cast<long>(particles_.size());
-  Vec3* x = particles_.position.data();
-  Vec3* v = particles_.velocity.data();
-  const Vec3* acc = particles_.acceleration.data();
-  const float* rho = particles_.density.data();
-  const int32_t* id = particles_.id.data();
-  const float dt = static_cast<float>(dt_d);
   if (mode != 2) refuse_far_above_cfl(dt_d);
-  const float r = scene_.particles.radius, damping = scene_.wall_damping;
-  const Box wall{scene_.domain.min + Vec3{r, r, r}, scene_.domain.max - Vec3{r, r, r}};
-  const Box& dom = scene_.domain;
+  AdvanceInput in;
+  in.acc = particles_.acceleration.data();
+  in.rho = particles_.density.data();
+  in.id = particles_.id.data();
+  in.n = static_cast<long>(particles_.size());
+  in.dt = dt_d;
+  in.mode = mode;
+  in.threads = threads_;
+  in.r = scene_.particles.radius;
+  in.damping = scene_.wall_damping;
+  const float r = in.r;
+  in.wall = Box{scene_.domain.min + Vec3{r, r, r}, scene_.domain.max - Vec3{r, r, r}};
+  in.dom = scene_.domain;
   std::vector<const Shape*> obstacles;
   std::vector<Box> reach;
   for (const ObstacleDef& o : scene_.obstacles)
@@ -652,82 +795,35 @@ void Simulation::advance(double dt_d, int mode) {
       b.max += Vec3{r, r, r};
       reach.push_back(b);
     }
-  const std::size_t n_obstacles = mode == 2 ? 0 : obstacles.size();
+  in.obstacles = &obstacles;
+  in.reach = &reach;
+  in.n_obstacles = mode == 2 ? 0 : obstacles.size();
   // A surface point lies within 0.7 spacings of a sample (tests/solver/shapes_test.cpp), so a
   // particle within its radius of the surface was within radius + 0.7 s + its move of a sample.
-  const float guard_base = scene_.particles.radius + 0.7f * scene_.particles.spacing;
-  const float* near2 = bnear2_.data();
-  const std::size_t n_near = bnear2_.size();
-  const bool check = mode != 1;
-  // The step check rides along: the lowest id with each kind of fault, the same on any
-  // number of threads.
-  constexpr int32_t none = std::numeric_limits<int32_t>::max();
-  int32_t bad_value = none, outside = none, too_fast = none;
-  float start_v2 = 0;
+  in.guard_base = scene_.particles.radius + 0.7f * scene_.particles.spacing;
+  in.near2 = bnear2_.data();
+  in.n_near = bnear2_.size();
   // A particle that moves farther than the kernel's support in one step has outrun every
   // neighbour it could interact with: the explicit scheme has lost stability (CFL number > 1).
-  const float vmax2 = (kernels_.h / dt) * (kernels_.h / dt);
-#pragma omp parallel for num_threads(threads_) schedule(static) \
-    reduction(min                                               \
-              : bad_value, outside, too_fast) reduction(max     \
-                                                        : start_v2) if (n > 4096)
-  for (long i = 0; i < n; ++i) {
-    Vec3 xn = x[i], vn;
-    if (mode != 2) start_v2 = std::max(start_v2, length2(v[i]));
-    if (mode == 0) {
-      const Vec3 v_old = v[i];
-      vn = v_old + acc[i] * dt;
-      xn = x[i] + (v_old + vn) * (0.5f * dt);
-    } else if (mode == 1) {
-      vn = v[i] + acc[i] * (0.5f * dt);
-      xn = x[i] + vn * dt;
-    } else {
-      vn = v[i] + acc[i] * (0.5f * dt);
-    }
-    if (mode != 2) {
-      for (int a = 0; a < 3; ++a) {
-        if (xn[a] < wall.min[a]) {
-          xn[a] = wall.min[a];
-          if (vn[a] < 0.0f) vn[a] = -damping * vn[a];
-        } else if (xn[a] > wall.max[a]) {
-          xn[a] = wall.max[a];
-          if (vn[a] > 0.0f) vn[a] = -damping * vn[a];
-        }
-      }
-      // Obstacles: a particle closer than its radius goes back out along the normal, and its
-      // inward normal velocity is reflected and damped like a wall's.
-      // Only particles that were near a boundary sample can have reached a solid: the exact
-      // distance of a mesh costs microseconds, and most particles stay a spacing away.
-      const float reach_i = guard_base + std::sqrt(length2(vn)) * dt;
-      const bool near = std::size_t(i) >= n_near || near2[i] < reach_i * reach_i;
-      for (std::size_t o = 0; near && o < n_obstacles; ++o) {
-        if (!reach[o].contains(xn)) continue;
-        Vec3 normal;
-        const float d = obstacles[o]->signed_distance(xn, &normal);
-        if (d >= r) continue;
-        xn += normal * (r - d);
-        const float vn_n = dot(vn, normal);
-        if (vn_n < 0.0f) vn -= normal * ((1.0f + damping) * vn_n);
-      }
-      x[i] = xn;
-    }
-    v[i] = vn;
-    if (!check) continue;
-    if (!is_finite(xn) || !is_finite(vn) || !std::isfinite(rho[i]))
-      bad_value = std::min(bad_value, id[i]);
-    else if (!dom.contains(xn))
-      outside = std::min(outside, id[i]);
-    else if (length2(vn) > vmax2)
-      too_fast = std::min(too_fast, id[i]);
-  }
+  const float dt = static_cast<float>(dt_d);
+  in.vmax2 = (kernels_.h / dt) * (kernels_.h / dt);
+  Vec3* x = particles_.position.data();
+  Vec3* v = particles_.velocity.data();
+  const AdvanceFaults f =
+      double_ ? advance_particles(DoubleState{x, v, particles_.add_field(kPositionLow, 3).data(),
+                                              particles_.add_field(kVelocityLow, 3).data()},
+                                  in)
+              : advance_particles(FloatState{x, v}, in);
   const double sec = seconds_since(t0);
   times_.integration += sec;
-  if (n_obstacles) count(Model::ObstacleGuard, sec, n);
-  if (mode != 2) start_speed_ = std::sqrt(double(start_v2));
-  if (bad_value != none || outside != none || too_fast != none) {
+  if (in.n_obstacles) count(Model::ObstacleGuard, sec, in.n);
+  if (double_) count(Model::DoublePrecision, sec, in.n);
+  if (mode != 2) start_speed_ = std::sqrt(double(f.start_v2));
+  constexpr int32_t none = std::numeric_limits<int32_t>::max();
+  if (f.bad_value != none || f.outside != none || f.too_fast != none) {
     time_ += dt_d;  // the message counts the step that went wrong
     ++steps_;
-    report_fault(dt_d, bad_value, outside, too_fast);
+    report_fault(dt_d, f.bad_value, f.outside, f.too_fast);
   }
 }
 
@@ -952,6 +1048,7 @@ std::size_t Simulation::memory_bytes() const {
   std::size_t b = bytes(p.position) + bytes(p.velocity) + bytes(p.acceleration) + bytes(p.density) +
                   bytes(p.pressure) + bytes(p.id);
   b += p.scratch_bytes();  // permute()'s
+  b += p.field_bytes();    // registered fields (double precision's low parts, DFSPH's kappa)
   b += bytes(xyz_);
   b += lists_.memory_bytes() + bytes(q_);
   b += bytes(bx_) + bytes(bpsi_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());

@@ -71,6 +71,7 @@ enum class Model : int {
   Trapezoid,
   LeapFrog,
   DivergenceFreeSPH,  // Bender & Koschier 2015/2017 (solver/dfsph.h), in place of an EOS
+  DoublePrecision,    // particles.precision = "double": positions and velocities in double
   kCount
 };
 const char* model_name(Model m);
@@ -236,6 +237,12 @@ class Simulation {
   bool tait_ = false, symmetric_ = false, monaghan_ = false, tension_ = false, leapfrog_ = false;
   // DFSPH: dfsph_ready_ says neighbours, densities and alpha are those of the current positions.
   bool dfsph_ = false, dfsph_ready_ = false;
+  // particles.precision = "double": each position and velocity is its float in the particle
+  // arrays plus a float low part in these registered fields (checkpointed, not written to
+  // particle files); advance() adds and splits them in double (see DoubleState).
+  bool double_ = false;
+  static constexpr const char* kPositionLow = "position_low";
+  static constexpr const char* kVelocityLow = "velocity_low";
   std::vector<float> dfsph_alpha_, dfsph_kappa_, dfsph_knew_, dfsph_dkr_, dfsph_pressure_;
   std::vector<uint32_t> dfsph_bbegin_, dfsph_blist_;  // boundary neighbours: offsets, indices
   std::vector<double> dfsph_partial_;

@@ -62,6 +62,12 @@ TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
                   {"time.dt = -1", "out of range", "0 < time.dt"}, out);
   expect_rejected(run(kSph + " run " + seed() + o + " --set fluid.stiffness=soft"),
                   {"fluid.stiffness", "must be a number", "\"soft\""}, out);
+  expect_rejected(run(kSph + " run " + seed() + o + " --set particles.precision=half"),
+                  {"particles.precision", "\"half\"", "float", "double"}, out);
+  expect_rejected(run(kSph + " run " + seed() + o +
+                      " --set particles.precision=double --set fluid.pressure_solver=dfsph"
+                      " --set walls.particles=true"),
+                  {"particles.precision", "dfsph", "float"}, out);
   expect_rejected(run(kSph + " run " + seed() + o + " --set output.format=vtk"),
                   {"output.format", "\"vtk\"", "vtp", "vtu"}, out);
   const fs::path typo = write_case("typo.json", R"({"time": {"dt": 0.01, "ned": 1}})");
@@ -274,6 +280,21 @@ TEST_F(Cli, RunWritesResolvedCaseLogAndSeries) {
   EXPECT_NE(rerun.find((out / "case.json").string()), std::string::npos) << rerun;
   // log.txt holds what the run printed, timings included.
   EXPECT_NE(slurp(out / "log.txt").find("time per phase"), std::string::npos);
+}
+
+// particles.precision = "double": the low parts ride in the checkpoints, not the particle files.
+TEST_F(Cli, DoublePrecisionCheckpointsItsLowPartsAndWritesPlainFrames) {
+  const fs::path out = dir_ / "out";
+  const Result r = run(kSph + " run " + seed() + " -o " + out.string() +
+                       " --set particles.precision=double --set time.end=0.02"
+                       " --set time.frame_interval=0.01 --set output.checkpoint_every=1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("double precision state"), std::string::npos) << r.out;
+  const std::string frame = slurp(out / "particles/000002.vtp");
+  EXPECT_NE(frame.find("Name=\"velocity\""), std::string::npos);
+  EXPECT_EQ(frame.find("_low"), std::string::npos) << "low parts written to a particle file";
+  EXPECT_NE(slurp(out / "checkpoints/000002.ckpt").find("position_low"), std::string::npos);
+  EXPECT_NE(slurp(out / "case.json").find("\"precision\": \"double\""), std::string::npos);
 }
 
 TEST_F(Cli, ProgressLineOnlyOnATerminal) {

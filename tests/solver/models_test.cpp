@@ -31,7 +31,7 @@ TEST(Models, SeedSceneRunsNoOptionalModel) {
   for (Model x :
        {Model::TaitPressure, Model::SymmetricPressureForce, Model::MonaghanViscosity,
         Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard, Model::Emitters,
-        Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH}) {
+        Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH, Model::DoublePrecision}) {
     EXPECT_EQ(m.count(x), 0) << sph::model_name(x);
     EXPECT_EQ(m.time(x), 0.0) << sph::model_name(x);
   }
