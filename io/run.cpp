@@ -274,6 +274,10 @@ scene.GoToLast()
 shown.RescaleTransferFunctionToDataRange(False, True)
 view.CameraPosition = [0, 0, 1]
 view.CameraViewUp = [0, 1, 0]
+# Turned off the lattice's axes: head-on, rows of points line up into moire bands.
+camera = GetActiveCamera()
+camera.Azimuth(30)
+camera.Elevation(20)
 ResetCamera(view)
 Render(view)
 shot = os.environ.get("SPH_VIEW_SCREENSHOT")
