@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numeric>
 
@@ -104,36 +105,71 @@ TEST(Models, BoundaryParticlesCompleteTheDensityAtAWall) {
   EXPECT_NEAR(sum / n, 1000.0, 1.0);
 }
 
-// The hydrostatic tank with Tait, boundary particles and leap-frog at 10 particles per height,
-// averaged over t = 1.5 .. 2 s: the bulk's pressure gradient is near rho0 g and the density near
-// rho0. Issue 4's target is the floor pressure within 3% of the weight per area and density within
-// 1%: not met. Measured: gradient 0.983 rho0 g, floor +5.9%, density within 0.73% (Release);
-// 1.064 rho0 g, +7.9%, 0.87% (the ASan build, whose different rounding settles the particles into
-// another packing); averaging over t = 1 .. 2.5 s instead gave 0.909 / 1.000 rho0 g and +3.9 /
-// +6.3%. The vectorised passes (branch speed), which add the same terms in another order, gave
-// 0.913 rho0 g, +3.0%, 0.92%, top speed 0.21 m/s (Release). So at this resolution the figures carry a spread of about +-8% between builds, and the
-// bounds below are that spread, not the target: the test guards against the solver losing
-// hydrostatic balance (the seed's models were at 2.6 rho0 g H on the floor), it does not prove 3%.
-TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
-  sph::SceneDef sc = tank(0.1f, 0.1f, 0.01f);
+// The tank of water at rest with the dam break's models (Tait, symmetric pressure force, wall
+// particles with friction, leap-frog): the hydrostatic tank of issue 4.
+sph::SceneDef hydrostatic_tank(float spacing) {
+  sph::SceneDef sc = tank(0.1f, 0.1f, spacing);
   sc.fluid.equation_of_state = "tait";
   sc.fluid.pressure_force = "symmetric";
   sc.wall_particles = true;
   sc.wall_friction = 1;  // no-slip walls damp the sloshing
   sc.time.adaptive = true;
   sc.time.integrator = "leapfrog";
-  sph::Simulation sim(sc, 2);
-  run_to(sim, 1.5, 1e-3);
-  const Hydrostatics r = measure(sim, 26, 0.02);
+  return sc;
+}
+
+sph::test::Probes settled_probes(float spacing, double settle, int samples) {
+  sph::Simulation sim(hydrostatic_tank(spacing), 2);
+  run_to(sim, settle, 1e-3);
+  const sph::test::Probes q = sph::test::probe(sim, samples, 0.02);
+  const Hydrostatics& r = q.fit;
   std::printf(
-      "floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), gradient %.4f rho0 g, max "
-      "density error %.3f%%, max speed %.4f m/s, %lld steps\n",
-      r.floor_pressure, r.expected, 100 * (r.floor_pressure / r.expected - 1), r.gradient / 9810,
+      "s = %g m, t = %g .. %.2f s: floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), "
+      "gradient %.4f rho0 g, kappa %.4f, kappa x floor %+.2f%%, kappa x gradient %.4f rho0 g, "
+      "fit RMS %.2f Pa, max density error %.3f%%, max speed %.4f m/s, %lld steps\n",
+      spacing, settle, sim.time(), r.floor_pressure, r.expected,
+      100 * (r.floor_pressure / r.expected - 1), r.gradient / 9810, q.kappa,
+      100 * (q.kappa * r.floor_pressure / r.expected - 1), q.kappa * r.gradient / 9810, q.fit_rms,
       100 * r.max_density_error, r.max_speed, (long long)sim.steps());
-  EXPECT_NEAR(r.gradient / (1000 * 9.81), 1.0, 0.1);
+  return q;
+}
+
+// 10 particles per height, settled for 1.5 s, probed over the next 0.5 s (tank.h's probe()).
+// What the measurement showed: the layer means of measure() read the floor at +3.0% to +7.9% and
+// the gradient at 0.90 to 1.06 rho0 g between builds and windows, because they bin particles at
+// their own heights; the probes at fixed heights read, over the windows 0.5-1, 1-1.5, ..., 3-3.5 s
+// of one Release run, floor +6.8% to +7.5% and gradient 1.062 to 1.078 rho0 g (fit RMS 1-2.5 Pa):
+// the tank is settled by 0.5 s and the figure is not noise. It is the discretisation: the
+// symmetric pressure force sees a linear pressure field's gradient times kappa (0.956 on a cubic
+// lattice at h = 2 s, 0.922 measured in the settled packing), so the bulk holds itself up with
+// an equation-of-state gradient of rho0 g / kappa, and the equation-of-state pressure at the
+// floor is too high by that factor. The pressure the momentum equation acts with, kappa p, is
+// what the issue's 3% is checked on: Release -1.3% (-1.1% to -1.3% over the windows 1.5-3 s),
+// gradient 0.983-0.988 rho0 g; the solver built at -march=x86-64 (no FMA, other rounding, another
+// packing: kappa 0.925) -0.88%, 0.987 rho0 g. Bounds: the issue's 3% on kappa x floor, over 1.7
+// points outside that spread; the same 3% on kappa x gradient; the raw equation-of-state floor
+// within 10% (measured +7%: kappa's 8% less the fit's margin); density within the 1.5% that
+// measured 0.80-1.06% across windows (the issue's 1% is missed by single particles in some
+// windows); top speed (a surface particle) under 0.25 m/s, measured 0.03-0.21 m/s.
+TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
+  const sph::test::Probes q = settled_probes(0.01f, 1.5, 26);
+  const Hydrostatics& r = q.fit;
+  EXPECT_NEAR(q.kappa * r.floor_pressure / r.expected, 1.0, 0.03);
+  EXPECT_NEAR(q.kappa * r.gradient / (1000 * 9.81), 1.0, 0.03);
   EXPECT_NEAR(r.floor_pressure / r.expected, 1.0, 0.1);
+  EXPECT_GT(r.floor_pressure, r.expected);  // kappa < 1: the raw pressure reads high
   EXPECT_LT(r.max_density_error, 0.015);
   EXPECT_LT(r.max_speed, 0.25);
+}
+
+// The finer tank for the README (20 particles per height, minutes): run with
+// --gtest_also_run_disabled_tests --gtest_filter='*FineHydrostaticTank'.
+// Measured: floor +7.9%, gradient 1.078 rho0 g, kappa 0.9219, kappa x floor -0.5%, kappa x
+// gradient 0.994 rho0 g, max density error 2.3% (Release).
+TEST(Models, DISABLED_FineHydrostaticTank) {
+  const sph::test::Probes q = settled_probes(0.005f, 1.5, 26);
+  EXPECT_NEAR(q.kappa * q.fit.floor_pressure / q.fit.expected, 1.0, 0.03);
+  EXPECT_NEAR(q.kappa * q.fit.gradient / (1000 * 9.81), 1.0, 0.03);
 }
 
 // The seed's trapezoid update grows an oscillation's energy by (1 + w^2 dt^2 / 2) per step;
