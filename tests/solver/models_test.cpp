@@ -146,10 +146,11 @@ sph::test::Probes settled_probes(float spacing, double settle, int samples) {
 // floor is too high by that factor. The pressure the momentum equation acts with, kappa p, is
 // what the 3% is checked on: Release -1.3% (-1.1% to -1.3% over the windows 1.5-3 s),
 // gradient 0.983-0.988 rho0 g; the solver built at -march=x86-64 (no FMA, other rounding, another
-// packing: kappa 0.925) -0.88%, 0.987 rho0 g. Bounds: the 3% on kappa x floor, over 1.7
-// points outside that spread; the same 3% on kappa x gradient; the raw equation-of-state floor
-// within 10% (measured +7%: kappa's 8% less the fit's margin); density within the 1.5% that
-// measured 0.80-1.06% across windows (the 1% is missed by single particles in some
+// packing: kappa 0.925) -0.88%, 0.987 rho0 g; the solver with the asan preset's sanitizers
+// -0.93%, 0.989 rho0 g. Bounds: the 3% on kappa x floor, 1.7 points outside that
+// spread; the same 3% on kappa x gradient; the raw equation-of-state floor
+// within 10% (measured +6.8% to +7.5%; a guard that the tank stays in balance); density within
+// 1.5% (measured 0.80-1.06% across windows: the 1% is missed by single particles in some
 // windows); top speed (a surface particle) under 0.25 m/s, measured 0.03-0.21 m/s.
 TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
   const sph::test::Probes q = settled_probes(0.01f, 1.5, 26);
