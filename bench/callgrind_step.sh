@@ -29,7 +29,7 @@ particle_steps=$((8192 * 11))
 # and the gathers it runs), each OpenMP outlined body on its own line; then their total.
 callgrind_annotate "$out/cg.out" 2>/dev/null |
   awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces|wall_density_)|UniformGrid::build|Particles::permute|namespace\)::gather</ {
-      gsub(",", "", $1); name = $0; sub(/.*\?\?\?:/, "", name); sub(/\(.*/, "", name); sub(/.*::/, "", name);
+      gsub(",", "", $1); name = $0; sub(/.*\?\?\?:/, "", name); sub(/\(.*/, "", name); gsub(/sph::/, "", name); sub(/.*::/, "", name);
       if ($0 ~ /namespace\)::gather</ || $0 ~ /Particles::permute/) name = "permute";
       if ($0 ~ /UniformGrid::build/) name = "grid build";
       sum[name] += $1; total += $1 }

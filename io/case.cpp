@@ -94,6 +94,8 @@ void describe(V& v, Case& c) {
          "Mueller's Laplacian (uses viscosity) or Monaghan's artificial");
   v.number("fluid.artificial_viscosity", s.fluid.artificial_viscosity, "1", Range{0, 10},
            "alpha of Monaghan's artificial viscosity (0.01 - 0.1)");
+  v.text("fluid.kernel", s.fluid.kernel, {"muller", "cubic_spline", "wendland"},
+         "density and pressure kernel: poly6 + spiky, M4 spline, Wendland C2");
   v.text("fluid.pressure_solver", s.fluid.pressure_solver, {"wcsph", "dfsph"},
          "wcsph: the equation of state; dfsph: incompressible (Bender & Koschier)");
   v.number("fluid.density_tolerance", s.fluid.density_tolerance, "1", open_lo(0, 0.1),
@@ -710,6 +712,10 @@ void check_consistency(const Case& c, const Reader& r) {
         "fluid.pressure_solver = \"dfsph\" needs boundary particles on the walls: set "
         "walls.particles = true (reflecting walls alone, walls.particles = false, give the "
         "incompressible solve no wall to push against)");
+  if (s.fluid.kernel != "muller" && s.wall_density && !s.wall_particles)
+    r.fail("fluid.kernel = \"" + s.fluid.kernel +
+           "\" needs walls.density = false or walls.particles = true: the wall weight of "
+           "walls.density is the half-space integral of Mueller's poly6 kernel only");
   if (s.fluid.pressure_solver == "dfsph" && s.fluid.viscosity_model == "monaghan")
     r.fail(
         "fluid.pressure_solver = \"dfsph\" has no speed of sound, which "

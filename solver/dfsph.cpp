@@ -56,16 +56,34 @@ void Simulation::dfsph_init() {
 }
 
 namespace {
-// grad W_spiky(x_i - x_j) = -f d with d = x_i - x_j and f = 3 c (h - r)^2 / r; 0 for coincident
-// points, which have no direction.
-inline float spiky_factor(float r2, float h, float cs, float tiny2) {
+// grad W(x_i - x_j) = -f d with d = x_i - x_j: for Müller's kernels the spiky gradient,
+// f = 3 c (h - r)^2 / r, otherwise f = slope_c slope(r / h) / r (solver/kernels.h); 0 for
+// coincident points, which have no direction.
+inline float gradient_factor(const KernelsMuller2003&, float r2, float h, float cs, float tiny2) {
   if (r2 <= tiny2) return 0.0f;
   const float r = std::sqrt(r2), hr = std::max(h - r, 0.0f);
   return cs * hr * hr / r;
 }
+template <class K>
+float gradient_factor(const K& kernel, float r2, float, float, float tiny2) {
+  if (r2 <= tiny2) return 0.0f;
+  const float r = std::sqrt(r2);
+  return kernel.slope_constant() * kernel.slope(r * kernel.inv_h) / r;
+}
 }  // namespace
 
 void Simulation::dfsph_prepare() {
+  with_kernel([this](const auto& k) { dfsph_prepare(k); });
+}
+
+double Simulation::dfsph_solve(bool divergence, double dt, int& iterations) {
+  double error = 0;
+  with_kernel([&](const auto& k) { error = dfsph_solve(k, divergence, dt, iterations); });
+  return error;
+}
+
+template <class K>
+void Simulation::dfsph_prepare(const K& kernel) {
   const auto t0 = SteadyClock::now();
   const uint32_t n = static_cast<uint32_t>(particles_.size());
   const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
@@ -106,7 +124,7 @@ void Simulation::dfsph_prepare() {
       for (uint32_t kk = 0; kk < nl.count; ++kk) {
         const uint32_t k = nl[kk];
         const Vec3 d = xi - Vec3{px[k], py[k], pz[k]};
-        const float r2 = length2(d), f = m * spiky_factor(r2, h, cs, tiny2);
+        const float r2 = length2(d), f = m * gradient_factor(kernel, r2, h, cs, tiny2);
         g += d * f;
         self += f * f * r2;
       }
@@ -118,7 +136,7 @@ void Simulation::dfsph_prepare() {
             const float r2 = length2(d);
             if (r2 >= h2) continue;
             *out++ = k;
-            g += d * (psi[k] * spiky_factor(r2, h, cs, tiny2));
+            g += d * (psi[k] * gradient_factor(kernel, r2, h, cs, tiny2));
           }
         });
       }
@@ -143,7 +161,8 @@ void Simulation::dfsph_non_pressure_forces() {
   particles_.pressure.swap(dfsph_pressure_);
 }
 
-double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
+template <class K>
+double Simulation::dfsph_solve(const K& kernel, bool divergence, double dt_d, int& iterations) {
   const uint32_t n = static_cast<uint32_t>(particles_.size());
   const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   const float* rho = particles_.density.data();
@@ -178,11 +197,11 @@ double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
         for (uint32_t kk = 0; kk < nl.count; ++kk) {
           const uint32_t k = nl[kk];
           const Vec3 d = xi - Vec3{px[k], py[k], pz[k]};
-          rate += m * spiky_factor(length2(d), h, cs, tiny2) * dot(vi - v[k], d);
+          rate += m * gradient_factor(kernel, length2(d), h, cs, tiny2) * dot(vi - v[k], d);
         }
         for (uint32_t k = bb[i]; k < bb[i + 1]; ++k) {
           const Vec3 d = xi - bx[blist[k]];
-          rate += psi[blist[k]] * spiky_factor(length2(d), h, cs, tiny2) * dot(vi, d);
+          rate += psi[blist[k]] * gradient_factor(kernel, length2(d), h, cs, tiny2) * dot(vi, d);
         }
         // The divergence-free condition is the bulk's: a particle short of neighbours (spray, a
         // free surface, below kSparse rho0) is left to the density solve and the guards.
@@ -216,11 +235,11 @@ double Simulation::dfsph_solve(bool divergence, double dt_d, int& iterations) {
         for (uint32_t kk = 0; kk < nl.count; ++kk) {
           const uint32_t k = nl[kk];
           const Vec3 d = xi - Vec3{px[k], py[k], pz[k]};
-          a += d * ((ki + dkr[k]) * m * spiky_factor(length2(d), h, cs, tiny2));
+          a += d * ((ki + dkr[k]) * m * gradient_factor(kernel, length2(d), h, cs, tiny2));
         }
         for (uint32_t k = bb[i]; k < bb[i + 1]; ++k) {
           const Vec3 d = xi - bx[blist[k]];
-          a += d * (ki * psi[blist[k]] * spiky_factor(length2(d), h, cs, tiny2));
+          a += d * (ki * psi[blist[k]] * gradient_factor(kernel, length2(d), h, cs, tiny2));
         }
         v[i] += a * dt;
         kappa[i] = knew[i];

@@ -20,10 +20,11 @@
 // below a tenth of the tolerance). The divergence-free solve leaves out particles below 0.9 rho0
 // (spray and free surfaces, short of neighbours). The constants and why are in solver/dfsph.cpp.
 //
-// Kernels: the density is poly6's (as everywhere); the rate D(rho_i)/Dt = sum_j m v_ij . grad W_ij
-// (+ boundary), the factor and the force use the spiky gradient, whose magnitude does not vanish
-// at r = 0, so pressure keeps close pairs apart (poly6's would let them cluster), and the system
-// the iteration solves is symmetric:
+// Kernels: with Müller's (FluidDef::kernel = "muller") the density is poly6's (as everywhere); the
+// rate D(rho_i)/Dt = sum_j m v_ij . grad W_ij (+ boundary), the factor and the force use the spiky
+// gradient, whose magnitude does not vanish at r = 0, so pressure keeps close pairs apart (poly6's
+// would let them cluster), and the system the iteration solves is symmetric. With the cubic
+// spline or Wendland kernel, that kernel gives the density and all the gradients:
 //   alpha_i = rho_i / (|G_i|^2 + sum_j |m grad W_ij|^2), G_i = sum_j m grad W_ij + sum_b psi_b grad
 //   W_ib.
 // (With poly6's exact rate in place of the spiky one the tank's densities came out no closer to

@@ -1,12 +1,31 @@
-// Smoothing kernels of Müller, Charypar & Gross, "Particle-Based Fluid Simulation for Interactive
-// Applications", SCA 2003 (section 3.5, eqs. 20-22).
+// Smoothing kernels. A scene picks one with FluidDef::kernel ("fluid.kernel"):
+//  * "muller" (the seed's): Müller, Charypar & Gross, "Particle-Based Fluid Simulation for
+//    Interactive Applications", SCA 2003 (section 3.5, eqs. 20-22): poly6 for the density, the
+//    spiky kernel's gradient for pressure (KernelsMuller2003);
+//  * "cubic_spline": the M4 cubic B-spline of Monaghan & Lattanzio, "A refined particle method
+//    for astrophysical problems", Astron. Astrophys. 149, 1985 (CubicSplineMonaghan1985);
+//  * "wendland": Wendland's C2 function in 3D, Wendland, "Piecewise polynomial, positive definite
+//    and compactly supported radial functions of minimal degree", Adv. Comput. Math. 4, 1995
+//    (WendlandC2Wendland1995). Dehnen & Aly, "Improving convergence in smoothed particle
+//    hydrodynamics simulations without pairing instability", MNRAS 425, 2012, show that Wendland
+//    kernels, unlike the B-splines, do not let particles pair up however many neighbours there
+//    are, which is why a larger support helps them and not the cubic spline.
+// A non-Müller kernel gives the density, the pressure force (its own gradient), the boundary
+// particles' volumes, density and pressure terms, and DFSPH's gradients. Every kernel keeps
+// Müller's viscosity Laplacian for the viscosity force (its Laplacian is positive on the whole
+// support, so viscosity never accelerates a pair apart; the second derivatives of the spline and
+// Wendland kernels change sign) and poly6 for surface tension's colour field (Müller's model).
 //
 // Convention used everywhere in this project: h is the kernel's SUPPORT RADIUS (W = 0 for r >= h),
 // as in Müller's paper, not a smoothing length. Units: h and r in metres, W in 1/m^3,
 // gradients in 1/m^4, Laplacians in 1/m^5. Every kernel integrates to 1 over its support ball.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 #include "solver/vec3.h"
 
@@ -75,6 +94,118 @@ inline float KernelsMuller2003::viscosity(float r) const {
   const double hd = h, rd = r, pi = std::numbers::pi;
   const double v = -rd * rd * rd / (2 * hd * hd * hd) + rd * rd / (hd * hd) + hd / (2 * rd) - 1;
   return static_cast<float>(15.0 / (2.0 * pi * hd * hd * hd) * v);
+}
+
+// Each non-Müller kernel is W(r) = value_constant() shape(q) and -dW/dr = slope_constant()
+// slope(q), q = r / h, for 0 <= q; shape and slope are 0 from q = 1 on. The passes evaluate
+// shape and slope (vectorised in solver/simulation.cpp, which mirrors these formulas) and scale
+// by the constants once.
+
+// M4 cubic B-spline on the support radius h. In its usual form on the smoothing length l = h / 2,
+// s = r / l = 2 q: W = 1 / (pi l^3) (1 - 3/2 s^2 + 3/4 s^3) for s < 1, 1 / (4 pi l^3) (2 - s)^3 for
+// 1 <= s < 2. With l = h / 2 that is 8 / (pi h^3) (1 - 6 q^2 + 6 q^3) for q < 1/2 and
+// 8 / (pi h^3) 2 (1 - q)^3 for 1/2 <= q < 1. Normalisation: 4 pi h^3 8 / (pi h^3) int_0^1 q^2 f
+// dq = 32 (19/960 + 11/960) = 1, with int_0^1/2 q^2 (1 - 6q^2 + 6q^3) dq = 1/24 - 3/80 + 1/64 and
+// int_1/2^1 2 q^2 (1 - q)^3 dq = 2 (1/64 - 1/80 + 1/384). -dW/dr = 48 / (pi h^4) q (2 - 3q) for
+// q < 1/2 and 48 / (pi h^4) (1 - q)^2 beyond.
+struct CubicSplineMonaghan1985 {
+  explicit CubicSplineMonaghan1985(float support_radius);
+
+  float h;      // support radius, m
+  float h2;     // h^2
+  float inv_h;  // 1 / h
+
+  static float shape(float q) {
+    if (q < 0.5f) return 1.0f + 6.0f * q * q * (q - 1.0f);
+    const float t = std::max(1.0f - q, 0.0f);
+    return 2.0f * t * t * t;
+  }
+  static float slope(float q) {
+    if (q < 0.5f) return q * (2.0f - 3.0f * q);
+    const float t = std::max(1.0f - q, 0.0f);
+    return t * t;
+  }
+  float w(float r) const { return value_c_ * shape(r * inv_h); }
+  float dwdr(float r) const { return -slope_c_ * slope(r * inv_h); }
+  float value_constant() const { return value_c_; }  // 8 / (pi h^3), 1/m^3
+  float slope_constant() const { return slope_c_; }  // 48 / (pi h^4), 1/m^4
+
+ private:
+  float value_c_, slope_c_;
+};
+
+// Wendland C2 in 3D on the support radius h: W = 21 / (2 pi h^3) (1 - q)^4 (1 + 4q), q = r / h.
+// Normalisation: 4 pi h^3 21 / (2 pi h^3) int_0^1 q^2 (1 - q)^4 (1 + 4q) dq = 42 (1/105 + 4/280)
+// = 1 (Beta integrals B(3, 5) = 1/105, B(4, 5) = 1/280). dW/dq = 21 / (2 pi h^3) (1 - q)^3
+// (-4 (1 + 4q) + 4 (1 - q)) = -21 / (2 pi h^3) 20 q (1 - q)^3:
+// -dW/dr = 210 / (pi h^4) q (1 - q)^3.
+struct WendlandC2Wendland1995 {
+  explicit WendlandC2Wendland1995(float support_radius);
+
+  float h;      // support radius, m
+  float h2;     // h^2
+  float inv_h;  // 1 / h
+
+  static float shape(float q) {
+    const float t = std::max(1.0f - q, 0.0f), t2 = t * t;
+    return t2 * t2 * (1.0f + 4.0f * q);
+  }
+  static float slope(float q) {
+    const float t = std::max(1.0f - q, 0.0f);
+    return q * t * t * t;
+  }
+  float w(float r) const { return value_c_ * shape(r * inv_h); }
+  float dwdr(float r) const { return -slope_c_ * slope(r * inv_h); }
+  float value_constant() const { return value_c_; }  // 21 / (2 pi h^3), 1/m^3
+  float slope_constant() const { return slope_c_; }  // 210 / (pi h^4), 1/m^4
+
+ private:
+  float value_c_, slope_c_;
+};
+
+inline CubicSplineMonaghan1985::CubicSplineMonaghan1985(float support_radius)
+    : h(support_radius), h2(support_radius * support_radius), inv_h(1.0f / support_radius) {
+  const double hd = support_radius, pi = std::numbers::pi;
+  value_c_ = static_cast<float>(8.0 / (pi * hd * hd * hd));
+  slope_c_ = static_cast<float>(48.0 / (pi * hd * hd * hd * hd));
+}
+
+inline WendlandC2Wendland1995::WendlandC2Wendland1995(float support_radius)
+    : h(support_radius), h2(support_radius * support_radius), inv_h(1.0f / support_radius) {
+  const double hd = support_radius, pi = std::numbers::pi;
+  value_c_ = static_cast<float>(21.0 / (2.0 * pi * hd * hd * hd));
+  slope_c_ = static_cast<float>(210.0 / (pi * hd * hd * hd * hd));
+}
+
+// The scene's choice (FluidDef::kernel).
+enum class KernelKind : int { Muller, CubicSpline, Wendland };
+
+// "muller", "cubic_spline" or "wendland"; anything else throws std::invalid_argument naming
+// fluid.kernel, the value and the allowed values.
+inline KernelKind kernel_kind(const std::string& name) {
+  if (name == "muller") return KernelKind::Muller;
+  if (name == "cubic_spline") return KernelKind::CubicSpline;
+  if (name == "wendland") return KernelKind::Wendland;
+  throw std::invalid_argument("fluid.kernel = \"" + name +
+                              "\" is not allowed: use one of \"muller\", \"cubic_spline\", "
+                              "\"wendland\"");
+}
+
+// W(r) of the kernel that gives the density (poly6 for Müller's), 1/m^3, in double precision
+// (for sums over lattices that set the particle mass and boundary volumes).
+inline double density_kernel(KernelKind kind, double r, double h) {
+  const double q = r / h, pi = std::numbers::pi;
+  if (q >= 1.0) return 0.0;
+  switch (kind) {
+    case KernelKind::CubicSpline:
+      return 8.0 / (pi * h * h * h) *
+             (q < 0.5 ? 1.0 - 6.0 * q * q + 6.0 * q * q * q : 2.0 * std::pow(1.0 - q, 3));
+    case KernelKind::Wendland:
+      return 21.0 / (2.0 * pi * h * h * h) * std::pow(1.0 - q, 4) * (1.0 + 4.0 * q);
+    case KernelKind::Muller:
+      break;
+  }
+  return 315.0 / (64.0 * pi * std::pow(h, 9)) * std::pow(h * h - r * r, 3);
 }
 
 }  // namespace sph

@@ -7,7 +7,17 @@
 
 namespace sph {
 
-double lattice_density_sum(double spacing, double support_radius) {
+double lattice_density_sum(double spacing, double support_radius, KernelKind kind) {
+  if (kind != KernelKind::Muller) {
+    const long n = static_cast<long>(std::ceil(support_radius / spacing));
+    double sum = 0;
+    for (long i = -n; i <= n; ++i)
+      for (long j = -n; j <= n; ++j)
+        for (long k = -n; k <= n; ++k)
+          sum += density_kernel(kind, std::sqrt(double(i * i + j * j + k * k)) * spacing,
+                                support_radius);
+    return sum;
+  }
   const KernelsMuller2003 w(static_cast<float>(support_radius));
   const double c = w.poly6_constant(), h2 = support_radius * support_radius;
   const long n = static_cast<long>(std::ceil(support_radius / spacing));
@@ -81,8 +91,9 @@ void resolve(SceneDef& scene) {
     // The mass that gives the bulk of the initial lattice exactly the rest density, so a fluid
     // block starts at rest instead of with a pressure offset (rho0 s^3 is 1% heavy at h = 2 s).
     scene.fluid.particle_mass = static_cast<float>(
-        scene.fluid.rest_density /
-        lattice_density_sum(scene.particles.spacing, scene.particles.support_radius));
+        scene.fluid.rest_density / lattice_density_sum(scene.particles.spacing,
+                                                       scene.particles.support_radius,
+                                                       kernel_kind(scene.fluid.kernel)));
   }
 }
 

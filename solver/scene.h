@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "solver/kernels.h"
 #include "solver/shapes.h"
 #include "solver/vec3.h"
 
@@ -51,6 +52,12 @@ struct FluidDef {
   std::string viscosity_model = "muller";
   // alpha of Monaghan's artificial viscosity, 1. Typical 0.01 to 0.1.
   float artificial_viscosity = 0.05f;
+  // Smoothing kernel of the density and pressure terms (solver/kernels.h):
+  //   "muller":       poly6 density, spiky gradient (Müller 2003, the seed's);
+  //   "cubic_spline": Monaghan & Lattanzio 1985's M4 B-spline, its own gradient;
+  //   "wendland":     Wendland 1995's C2, its own gradient (no pairing: suits h of 2.5 spacings).
+  // Viscosity keeps Müller's Laplacian and surface tension poly6 whichever is chosen.
+  std::string kernel = "muller";
 
   // Pressure:
   //   "wcsph": weakly compressible, from the equation of state above (the seed's);
@@ -166,8 +173,10 @@ struct SceneDef {
 // emitter directions; wall_density off under wall_particles). Idempotent.
 void resolve(SceneDef& scene);
 
-// sum_j W_poly6(x_j) over an infinite cubic lattice of the given spacing (1/m^3).
-double lattice_density_sum(double spacing, double support_radius);
+// sum_j W(x_j) over an infinite cubic lattice of the given spacing (1/m^3), W the density kernel
+// (poly6 for Müller's).
+double lattice_density_sum(double spacing, double support_radius,
+                           KernelKind kind = KernelKind::Muller);
 
 // The fastest speed the scene is expected to reach, m/s: free fall from the top of the fluid
 // (blocks and emitters) to the domain's floor, the initial speed, the emitters' speeds.

@@ -5,12 +5,13 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <iomanip>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include "solver/clock.h"
 #include "solver/errors.h"
@@ -34,7 +35,10 @@ const char* model_name(Model m) {
                                           "adaptive step",
                                           "trapezoid integrator",
                                           "leapfrog integrator",
-                                          "dfsph pressure solver"};
+                                          "dfsph pressure solver",
+                                          "muller kernels",
+                                          "cubic spline kernel",
+                                          "wendland kernel"};
   static_assert(std::size(names) == std::size_t(Model::kCount));
   return names[int(m)];
 }
@@ -51,6 +55,9 @@ const char* StepLimits::limiting() const {
 Simulation::Simulation(const SceneDef& scene, int threads)
     : scene_(scene),
       kernels_(scene.particles.support_radius),
+      kernel_(kernel_kind(scene.fluid.kernel)),
+      cubic_(scene.particles.support_radius),
+      wendland_(scene.particles.support_radius),
       grid_(scene.particles.support_radius),
       threads_(std::max(1, threads)),
       bgrid_(scene.particles.support_radius) {
@@ -62,6 +69,11 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   tension_ = scene_.surface_tension.enabled;
   leapfrog_ = scene_.time.integrator == "leapfrog";
   sound_speed_ = sound_speed(scene_);
+  if (scene_.wall_density && kernel_ != KernelKind::Muller)
+    throw std::invalid_argument(
+        "fluid.kernel = \"" + f.kernel +
+        "\" needs walls.density = false (or walls.particles = true): the wall weight of "
+        "walls.density is the half-space integral of Mueller's poly6 kernel");
   if (f.pressure_solver == "dfsph") dfsph_init();
   // Fluid lattice points within a spacing of an obstacle (or inside it) are left out: the
   // obstacle's boundary particles stand in for them.
@@ -120,7 +132,9 @@ void Simulation::sample_boundary() {
   double planar = 0;
   for (long i = -reach; i <= reach; ++i)
     for (long j = -reach; j <= reach; ++j)
-      planar += kernels_.poly6(float(double(i * i + j * j) * s * s));
+      planar += kernel_ == KernelKind::Muller
+                    ? kernels_.poly6(float(double(i * i + j * j) * s * s))
+                    : density_kernel(kernel_, std::sqrt(double(i * i + j * j)) * s, kernels_.h);
   const double gamma = planar * scene_.fluid.particle_mass / scene_.fluid.rest_density;
   bpsi_.resize(bx_.size());
   const float rho0 = scene_.fluid.rest_density;
@@ -131,7 +145,10 @@ void Simulation::sample_boundary() {
     }
     double sum = 0;
     bgrid_.for_each_run(bx_[b], [&](uint32_t lo, uint32_t hi) {
-      for (uint32_t k = lo; k < hi; ++k) sum += kernels_.poly6(length2(bx_[b] - bx_[k]));
+      for (uint32_t k = lo; k < hi; ++k)
+        sum += kernel_ == KernelKind::Muller
+                   ? kernels_.poly6(length2(bx_[b] - bx_[k]))
+                   : density_kernel(kernel_, length(bx_[b] - bx_[k]), kernels_.h);
     });
     bpsi_[b] = static_cast<float>(gamma * rho0 / sum);
   }
@@ -199,15 +216,76 @@ float horizontal_sum(__m256 v) {
   _mm256_store_ps(s, v);
   return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
 }
+
+// Eight lanes of the non-Müller kernels' shape(q) and slope(q) (solver/kernels.h), q >= 0.
+inline __m256 shape8(const CubicSplineMonaghan1985&, __m256 q) {
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256 inner =
+      _mm256_add_ps(one, _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(6.0f), q), q),
+                                       _mm256_sub_ps(q, one)));
+  const __m256 t = _mm256_max_ps(_mm256_sub_ps(one, q), _mm256_setzero_ps());
+  const __m256 outer = _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(2.0f), t), t), t);
+  return _mm256_blendv_ps(outer, inner, _mm256_cmp_ps(q, _mm256_set1_ps(0.5f), _CMP_LT_OQ));
+}
+inline __m256 slope8(const CubicSplineMonaghan1985&, __m256 q) {
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256 inner =
+      _mm256_mul_ps(q, _mm256_sub_ps(_mm256_set1_ps(2.0f), _mm256_mul_ps(_mm256_set1_ps(3.0f), q)));
+  const __m256 t = _mm256_max_ps(_mm256_sub_ps(one, q), _mm256_setzero_ps());
+  return _mm256_blendv_ps(_mm256_mul_ps(t, t), inner,
+                          _mm256_cmp_ps(q, _mm256_set1_ps(0.5f), _CMP_LT_OQ));
+}
+inline __m256 shape8(const WendlandC2Wendland1995&, __m256 q) {
+  const __m256 one = _mm256_set1_ps(1.0f);
+  const __m256 t = _mm256_max_ps(_mm256_sub_ps(one, q), _mm256_setzero_ps());
+  const __m256 t2 = _mm256_mul_ps(t, t);
+  return _mm256_mul_ps(_mm256_mul_ps(t2, t2),
+                       _mm256_add_ps(one, _mm256_mul_ps(_mm256_set1_ps(4.0f), q)));
+}
+inline __m256 slope8(const WendlandC2Wendland1995&, __m256 q) {
+  const __m256 t = _mm256_max_ps(_mm256_sub_ps(_mm256_set1_ps(1.0f), q), _mm256_setzero_ps());
+  return _mm256_mul_ps(_mm256_mul_ps(_mm256_mul_ps(q, t), t), t);
+}
 }  // namespace
 #endif
 
+namespace {
+template <class K>
+constexpr bool kIsMuller = std::is_same_v<K, KernelsMuller2003>;
+
+// The model entry that counts a kernel's use.
+template <class K>
+constexpr Model kernel_model() {
+  if constexpr (kIsMuller<K>)
+    return Model::MullerKernels;
+  else if constexpr (std::is_same_v<K, CubicSplineMonaghan1985>)
+    return Model::CubicSplineKernel;
+  else
+    return Model::WendlandKernel;
+}
+
+// The density kernel's constant: W = constant * (h^2 - r^2)^3 for poly6, constant * shape(q).
+float density_constant(const KernelsMuller2003& k) {
+  return k.poly6_constant();
+}
+template <class K>
+float density_constant(const K& k) {
+  return k.value_constant();
+}
+}  // namespace
+
 void Simulation::compute_density() {
+  with_kernel([this](const auto& k) { compute_density(k); });
+}
+
+template <class K>
+void Simulation::compute_density(const K& kernel) {
   const auto t0 = SteadyClock::now();
   const std::size_t n = particles_.size();
   const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   float* rho = particles_.density.data();
-  const float m = scene_.fluid.particle_mass, h2 = kernels_.h2, c = kernels_.poly6_constant();
+  const float m = scene_.fluid.particle_mass, h2 = kernels_.h2, c = density_constant(kernel);
+  [[maybe_unused]] const float inv_h = 1.0f / kernels_.h;
   const bool wall_density = scene_.wall_density;
   // Work is cut into chunks of particles, each with its own neighbour buffer. What a particle
   // computes does not depend on the chunk or the thread that runs it.
@@ -249,8 +327,13 @@ void Simulation::compute_density() {
                                           _mm256_mul_ps(dz, dz));
           const __m256 d = _mm256_sub_ps(h2v, r2);
           const __m256 in = _mm256_and_ps(_mm256_cmp_ps(d, zero, _CMP_GE_OQ), valid);
-          const __m256 dp = _mm256_and_ps(d, in);
-          acc = _mm256_add_ps(acc, _mm256_mul_ps(_mm256_mul_ps(dp, dp), dp));
+          if constexpr (kIsMuller<K>) {
+            const __m256 dp = _mm256_and_ps(d, in);
+            acc = _mm256_add_ps(acc, _mm256_mul_ps(_mm256_mul_ps(dp, dp), dp));
+          } else {
+            const __m256 u = _mm256_mul_ps(_mm256_sqrt_ps(r2), _mm256_set1_ps(inv_h));
+            acc = _mm256_add_ps(acc, _mm256_and_ps(shape8(kernel, u), in));
+          }
           const __m256 keep = _mm256_andnot_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(jv, iv)), in);
           const int mask = _mm256_movemask_ps(keep);
           const __m256i perm = _mm256_cvtepu8_epi32(
@@ -275,9 +358,12 @@ void Simulation::compute_density() {
       for (int r = 0; r < runs; ++r) {
         for (uint32_t j = rb[r]; j < re[r]; ++j) {
           const float dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
-          const float d = h2 - (dx * dx + dy * dy + dz * dz);
+          const float r2 = dx * dx + dy * dy + dz * dz, d = h2 - r2;
           if (!(d >= 0.0f)) continue;
-          sum += d * d * d;
+          if constexpr (kIsMuller<K>)
+            sum += d * d * d;
+          else
+            sum += kernel.shape(std::sqrt(r2) * inv_h);
           if (j == i) continue;  // self is in the density, not the list
           if (!wide) {
             *out++ = static_cast<uint16_t>(j - base);
@@ -295,14 +381,21 @@ void Simulation::compute_density() {
   const double sec = seconds_since(t0);
   times_.density += sec;
   if (wall_density) count(Model::WallDensity, sec, int64_t(n));
+  count(kernel_model<K>(), sec, int64_t(n));
 }
 
 void Simulation::add_boundary_density() {
+  with_kernel([this](const auto& k) { add_boundary_density(k); });
+}
+
+template <class K>
+void Simulation::add_boundary_density(const K& kernel) {
   const auto t0 = SteadyClock::now();
   const long n = static_cast<long>(particles_.size());
   const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   float* rho = particles_.density.data();
-  const float h2 = kernels_.h2, c = kernels_.poly6_constant();
+  const float h2 = kernels_.h2, c = density_constant(kernel);
+  [[maybe_unused]] const float inv_h = 1.0f / kernels_.h;
   const Vec3* bx = bx_.data();
   const float* psi = bpsi_.data();
   bnear2_.resize(std::size_t(n));
@@ -318,7 +411,11 @@ void Simulation::add_boundary_density() {
         const float r2 = length2(xi - bx[b]);
         const float d = h2 - r2;
         nearest2 = std::min(nearest2, r2);
-        if (d > 0.0f) sum += psi[b] * d * d * d;
+        if constexpr (kIsMuller<K>) {
+          if (d > 0.0f) sum += psi[b] * d * d * d;
+        } else if (d > 0.0f) {
+          sum += psi[b] * kernel.shape(std::sqrt(r2) * inv_h);
+        }
       }
     rho[i] += c * sum;
     near[i] = nearest2;
@@ -378,8 +475,8 @@ float Simulation::wall_density_(float x, float y, float z) const {
   return scene_.fluid.rest_density * sum;
 }
 
-template <bool Symmetric, bool Monaghan, bool Tension>
-void Simulation::compute_accelerations() {
+template <class K, bool Symmetric, bool Monaghan, bool Tension>
+void Simulation::compute_accelerations([[maybe_unused]] const K& kernel) {
   const auto t0 = SteadyClock::now();
   const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
   const Vec3* vel = particles_.velocity.data();
@@ -392,6 +489,9 @@ void Simulation::compute_accelerations() {
   const float mu = scene_.fluid.viscosity;
   // grad W_spiky = -3 c (h - r)^2 r_hat and lap W_visc = 3 c (h - r), c = 15 / (pi h^6).
   const float c3 = 3.0f * kernels_.spiky_constant();
+  // Other kernels: grad W = -slope_c slope(r / h) r_hat (solver/kernels.h).
+  [[maybe_unused]] float slope_c = 0, inv_h = 0;
+  if constexpr (!kIsMuller<K>) slope_c = kernel.slope_constant(), inv_h = kernel.inv_h;
   // Monaghan: alpha c l with l = h / 2 the smoothing length, and his 0.01 l^2 softening.
   const float alpha_c_l = scene_.fluid.artificial_viscosity * float(sound_speed_) * 0.5f * h;
   const float eps2 = 0.01f * 0.25f * h2;
@@ -468,14 +568,25 @@ void Simulation::compute_accelerations() {
             inv_r = _mm256_blendv_ps(set(1.0f), inv_r, normal);
           }
           const V hr = sub(hv, r);
-          const V w = mul(mul(_mm256_div_ps(m_rhoiv, rhoj), c3v), hr);
+          const V mr = _mm256_div_ps(m_rhoiv, rhoj);
+          const V w = mul(mul(mr, c3v), hr);
+          // |grad W| / r of a non-Müller kernel (0 for coincident lanes, where r = 0).
+          [[maybe_unused]] V gr;
+          if constexpr (!kIsMuller<K>)
+            gr = mul(mul(set(slope_c), slope8(kernel, mul(r, set(inv_h)))), inv_r);
           V fp;
           if constexpr (Symmetric) {
             const V qj = _mm256_i32gather_ps(q, j, 4);
-            fp = mul(mul(mul(mul(set(m), add(set(qi), qj)), c3v), mul(hr, hr)), inv_r);
+            if constexpr (kIsMuller<K>)
+              fp = mul(mul(mul(mul(set(m), add(set(qi), qj)), c3v), mul(hr, hr)), inv_r);
+            else
+              fp = mul(mul(set(m), add(set(qi), qj)), gr);
           } else {
             const V pj = _mm256_i32gather_ps(p, j, 4);
-            fp = mul(mul(mul(mul(w, set(0.5f)), add(set(pi_), pj)), hr), inv_r);
+            if constexpr (kIsMuller<K>)
+              fp = mul(mul(mul(mul(w, set(0.5f)), add(set(pi_), pj)), hr), inv_r);
+            else
+              fp = mul(mul(mul(mr, set(0.5f)), add(set(pi_), pj)), gr);
           }
           if constexpr (Monaghan) {
             const V vdotx =
@@ -483,7 +594,10 @@ void Simulation::compute_accelerations() {
             const V num = mul(mul(_mm256_max_ps(sub(zero, vdotx), zero), set(alpha_c_l)), r);
             const V den = mul(mul(set(0.5f), add(set(rho[i]), rhoj)), add(r2, set(eps2)));
             const V pij = _mm256_and_ps(_mm256_div_ps(num, den), normal);
-            fp = add(fp, mul(mul(mul(mul(set(m), pij), c3v), mul(hr, hr)), inv_r));
+            if constexpr (kIsMuller<K>)
+              fp = add(fp, mul(mul(mul(mul(set(m), pij), c3v), mul(hr, hr)), inv_r));
+            else
+              fp = add(fp, mul(mul(set(m), pij), gr));
             fp = _mm256_and_ps(fp, valid);
             axv = add(axv, mul(fp, dx)), ayv = add(ayv, mul(fp, dy)), azv = add(azv, mul(fp, dz));
           } else {
@@ -526,13 +640,22 @@ void Simulation::compute_accelerations() {
         const float hr = h - r;
         // m / (rho_i rho_j) c3 (h - r): shared by the seed's pressure and viscosity terms.
         [[maybe_unused]] const float w = m_rhoi / rho[j] * c3 * hr;
+        // |grad W| / r: c3 (h - r)^2 / r for the spiky kernel, slope_c slope(q) / r otherwise.
+        [[maybe_unused]] float gr = 0;
+        if constexpr (!kIsMuller<K>) gr = slope_c * kernel.slope(r * inv_h) * inv_r;
         float fp;
         if constexpr (Symmetric) {
-          // -m (p_i / rho_i^2 + p_j / rho_j^2) grad W, grad W = -c3 (h - r)^2 x_ij / r.
-          fp = m * (qi + q[j]) * c3 * hr * hr * inv_r;
+          // -m (p_i / rho_i^2 + p_j / rho_j^2) grad W, grad W = -gr x_ij.
+          if constexpr (kIsMuller<K>)
+            fp = m * (qi + q[j]) * c3 * hr * hr * inv_r;
+          else
+            fp = m * (qi + q[j]) * gr;
         } else {
           // -m (p_i + p_j) / (2 rho_i rho_j) grad W.
-          fp = w * 0.5f * (pi_ + p[j]) * hr * inv_r;
+          if constexpr (kIsMuller<K>)
+            fp = w * 0.5f * (pi_ + p[j]) * hr * inv_r;
+          else
+            fp = m_rhoi / rho[j] * 0.5f * (pi_ + p[j]) * gr;
         }
         const Vec3 vj = vel[j];
         if constexpr (Monaghan) {
@@ -540,7 +663,7 @@ void Simulation::compute_accelerations() {
           const float vdotx = (vxi - vj.x) * dx + (vyi - vj.y) * dy + (vzi - vj.z) * dz;
           const float pij = std::max(-vdotx, 0.0f) * alpha_c_l * r /
                             (0.5f * (rho[i] + rho[j]) * (r2 + eps2)) * (r2 > tiny2 ? 1.0f : 0.0f);
-          fp += m * pij * c3 * hr * hr * inv_r;
+          fp += kIsMuller<K> ? m * pij * c3 * hr * hr * inv_r : m * pij * gr;
           ax += fp * dx;
           ay += fp * dy;
           az += fp * dz;
@@ -574,6 +697,11 @@ void Simulation::compute_accelerations() {
 }
 
 void Simulation::add_boundary_forces() {
+  with_kernel([this](const auto& k) { add_boundary_forces(k); });
+}
+
+template <class K>
+void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
   const auto t0 = SteadyClock::now();
   const long n = static_cast<long>(particles_.size());
   const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
@@ -582,6 +710,8 @@ void Simulation::add_boundary_forces() {
   Vec3* acc = particles_.acceleration.data();
   const float h = kernels_.h, h2 = kernels_.h2, c3 = 3.0f * kernels_.spiky_constant();
   const float tiny2 = 1e-12f * h2;
+  [[maybe_unused]] float slope_c = 0, inv_h = 0;
+  if constexpr (!kIsMuller<K>) slope_c = kernel.slope_constant(), inv_h = kernel.inv_h;
   const Vec3* bx = bx_.data();
   const float* psi = bpsi_.data();
   const bool monaghan = monaghan_;
@@ -609,13 +739,22 @@ void Simulation::add_boundary_forces() {
         const float r2 = length2(d);
         if (r2 >= h2 || r2 <= tiny2) continue;
         const float rr = std::sqrt(r2), hr = h - rr;
-        a += d * (psi[b] * qi * c3 * hr * hr / rr);
+        // -dW/dr: the spiky kernel's c3 (h - r)^2, or the scene's kernel's.
+        [[maybe_unused]] float dw = 0;
+        if constexpr (!kIsMuller<K>) dw = slope_c * kernel.slope(rr * inv_h);
+        if constexpr (kIsMuller<K>)
+          a += d * (psi[b] * qi * c3 * hr * hr / rr);
+        else
+          a += d * (psi[b] * qi * dw / rr);
         if (friction == 0.0f) continue;
         if (monaghan) {
           // Monaghan's Pi against a boundary at rest (v_b = 0), density mirrored.
           const float vdotx = dot(vi, d);
           const float pib = std::max(-vdotx, 0.0f) * alpha_c_l * rr / (rho[i] * (r2 + eps2));
-          a += d * (psi[b] * pib * c3 * hr * hr / rr);
+          if constexpr (kIsMuller<K>)
+            a += d * (psi[b] * pib * c3 * hr * hr / rr);
+          else
+            a += d * (psi[b] * pib * dw / rr);
         } else {
           // Müller's viscosity against a boundary at rest: no-slip walls.
           a -= vi * (mu * psi[b] * inv_rho2 * c3 * hr);
@@ -865,32 +1004,35 @@ void Simulation::evaluate() {
 
 void Simulation::compute_forces() {
   const int variant = (symmetric_ ? 4 : 0) + (monaghan_ ? 2 : 0) + (tension_ ? 1 : 0);
-  switch (variant) {
-    case 0:
-      compute_accelerations<false, false, false>();
-      break;
-    case 1:
-      compute_accelerations<false, false, true>();
-      break;
-    case 2:
-      compute_accelerations<false, true, false>();
-      break;
-    case 3:
-      compute_accelerations<false, true, true>();
-      break;
-    case 4:
-      compute_accelerations<true, false, false>();
-      break;
-    case 5:
-      compute_accelerations<true, false, true>();
-      break;
-    case 6:
-      compute_accelerations<true, true, false>();
-      break;
-    default:
-      compute_accelerations<true, true, true>();
-      break;
-  }
+  with_kernel([this, variant](const auto& k) {
+    using K = std::decay_t<decltype(k)>;
+    switch (variant) {
+      case 0:
+        compute_accelerations<K, false, false, false>(k);
+        break;
+      case 1:
+        compute_accelerations<K, false, false, true>(k);
+        break;
+      case 2:
+        compute_accelerations<K, false, true, false>(k);
+        break;
+      case 3:
+        compute_accelerations<K, false, true, true>(k);
+        break;
+      case 4:
+        compute_accelerations<K, true, false, false>(k);
+        break;
+      case 5:
+        compute_accelerations<K, true, false, true>(k);
+        break;
+      case 6:
+        compute_accelerations<K, true, true, false>(k);
+        break;
+      default:
+        compute_accelerations<K, true, true, true>(k);
+        break;
+    }
+  });
   if (!bx_.empty()) add_boundary_forces();
 }
 

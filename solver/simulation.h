@@ -1,6 +1,6 @@
 // One fluid simulation after Müller, Charypar & Gross, "Particle-Based Fluid Simulation for
 // Interactive Applications", SCA 2003, with the models a scene may declare besides (scene.h):
-//   density    rho_i = sum_j m W_poly6(x_i - x_j)  (self included)
+//   density    rho_i = sum_j m W(x_i - x_j)  (self included; W = poly6, or FluidDef::kernel's)
 //                      [+ walls: Harada et al. 2007 wall weight, or boundary particles]
 //   pressure   Müller's p = k (rho - rho0) or Tait's p = B ((rho/rho0)^7 - 1), optionally
 //              clamped at 0 (FluidDef::clamp_negative_pressure)
@@ -21,7 +21,8 @@
 // Instead of an equation of state, FluidDef::pressure_solver = "dfsph" solves for the pressure
 // that keeps the density at rho0 and the velocity divergence-free (solver/dfsph.h).
 // Fluid pair terms are antisymmetric in i, j, so with equal masses they conserve momentum.
-// h is the kernels' support radius throughout.
+// grad W is the spiky kernel's for Müller's kernels, else the chosen kernel's own (kernels.h);
+// lap W_visc stays Müller's for every kernel. h is the kernels' support radius throughout.
 //
 // Parallelism: each particle gathers from its neighbours (no scattered writes, no atomics), so
 // the state after a step is the same bit for bit on any number of threads.
@@ -71,6 +72,9 @@ enum class Model : int {
   Trapezoid,
   LeapFrog,
   DivergenceFreeSPH,  // Bender & Koschier 2015/2017 (solver/dfsph.h), in place of an EOS
+  MullerKernels,  // poly6 density, spiky gradient (FluidDef::kernel, counted by the density pass)
+  CubicSplineKernel,  // Monaghan & Lattanzio 1985
+  WendlandKernel,     // Wendland 1995 C2
   kCount
 };
 const char* model_name(Model m);
@@ -193,19 +197,42 @@ class Simulation {
     }
   }
   void find_neighbours();
+  // Calls f(kernel) with the scene's kernel object (KernelsMuller2003, CubicSplineMonaghan1985 or
+  // WendlandC2Wendland1995), so each pass is compiled once per kernel.
+  template <class F>
+  void with_kernel(F&& f) {
+    switch (kernel_) {
+      case KernelKind::CubicSpline:
+        return f(cubic_);
+      case KernelKind::Wendland:
+        return f(wendland_);
+      case KernelKind::Muller:
+        return f(kernels_);
+    }
+  }
   void compute_density();
+  template <class K>
+  void compute_density(const K& kernel);
   void add_boundary_density();
+  template <class K>
+  void add_boundary_density(const K& kernel);
   void compute_pressure();
-  template <bool Symmetric, bool Monaghan, bool Tension>
-  void compute_accelerations();
+  template <class K, bool Symmetric, bool Monaghan, bool Tension>
+  void compute_accelerations(const K& kernel);
   void add_boundary_forces();
+  template <class K>
+  void add_boundary_forces(const K& kernel);
   void compute_forces();  // every acceleration from the current pressures (the variant's loop)
   // DFSPH (solver/dfsph.cpp).
   void dfsph_init();
   double dfsph_step(double dt_max);
   void dfsph_prepare();  // alpha factors and boundary neighbour lists, after the densities
+  template <class K>
+  void dfsph_prepare(const K& kernel);
   void dfsph_non_pressure_forces();
   double dfsph_solve(bool divergence, double dt, int& iterations);
+  template <class K>
+  double dfsph_solve(const K& kernel, bool divergence, double dt, int& iterations);
   std::size_t dfsph_memory_bytes() const;
   float wall_density_(float x, float y, float z) const;
   void advance(double dt, int mode);
@@ -224,7 +251,10 @@ class Simulation {
                                  int32_t too_fast) const;
 
   SceneDef scene_;
-  KernelsMuller2003 kernels_;
+  KernelsMuller2003 kernels_;  // Müller's: h, the viscosity Laplacian and surface tension always
+  KernelKind kernel_ = KernelKind::Muller;
+  CubicSplineMonaghan1985 cubic_;
+  WendlandC2Wendland1995 wendland_;
   UniformGrid grid_;
   Particles particles_;
   int threads_;

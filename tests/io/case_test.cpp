@@ -718,5 +718,23 @@ TEST(Case, DfsphKeysHaveDefaultsRangesAndNeedBoundaryParticles) {
   EXPECT_CONTAINS(error_of("{}", {"fluid.max_iterations=0.5"}), "must be a whole number");
 }
 
+TEST(Case, KernelKeyHasADefaultAndItsAllowedValues) {
+  EXPECT_EQ(parse_case("{}", "test.json").scene.fluid.kernel, "muller");
+  for (const char* k : {"muller", "cubic_spline", "wendland"}) {
+    const Case c = parse_case(R"({"walls": {"particles": true}})", "test.json",
+                              {std::string("fluid.kernel=") + k});
+    EXPECT_EQ(c.scene.fluid.kernel, k);
+    EXPECT_CONTAINS(describe_parameters(c), "fluid.kernel");
+  }
+  EXPECT_CONTAINS(error_of("{}", {"fluid.kernel=gauss"}),
+                  "fluid.kernel = \"gauss\" is not allowed: use one of \"muller\", "
+                  "\"cubic_spline\", \"wendland\"");
+  // The wall weight is poly6's: refused with another kernel, naming the keys to change.
+  const std::string walls = error_of("{}", {"fluid.kernel=wendland"});
+  EXPECT_CONTAINS(walls, "fluid.kernel = \"wendland\" needs walls.density = false");
+  EXPECT_NO_THROW(
+      parse_case(R"({"walls": {"density": false}})", "test.json", {"fluid.kernel=cubic_spline"}));
+}
+
 }  // namespace
 }  // namespace sph::io

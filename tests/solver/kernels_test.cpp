@@ -8,6 +8,8 @@
 #include <functional>
 #include <limits>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 namespace sph {
 namespace {
@@ -207,6 +209,101 @@ TEST(Kernels, ViscosityLaplacianIntegratesToFlux) {
         integrate_ball([&](double r) { return k.viscosity_laplacian(float(r)); }, h);
     const double expected = 15.0 / (double(h) * h);
     EXPECT_NEAR(total, expected, 1e-3 * expected) << "h = " << h;
+  }
+}
+
+// The kernels FluidDef::kernel can choose besides Müller's, through one interface (w, dwdr,
+// shape, slope): normalisation, compact support, sign, W's derivative, and the double-precision
+// density_kernel() that sets the particle mass.
+template <class K>
+class ChosenKernel : public ::testing::Test {};
+using ChosenKernels = ::testing::Types<CubicSplineMonaghan1985, WendlandC2Wendland1995>;
+TYPED_TEST_SUITE(ChosenKernel, ChosenKernels);
+
+constexpr KernelKind kind_of(const CubicSplineMonaghan1985&) {
+  return KernelKind::CubicSpline;
+}
+constexpr KernelKind kind_of(const WendlandC2Wendland1995&) {
+  return KernelKind::Wendland;
+}
+
+// The integrands are piecewise polynomials of degree <= 7 in r, the cubic spline's pieces joined
+// at q = 1/2 (a shell boundary for an even number of shells): the midpoint error is ~1e-9
+// relative as for Müller's kernels above, so 1e-3 catches any wrong constant (1 / (pi h^3) in
+// place of 8 / (pi h^3) misses by a factor 8). The double form has no float rounding: 1e-6.
+TYPED_TEST(ChosenKernel, IntegratesToOne) {
+  for (float h : kSupports) {
+    const TypeParam k(h);
+    const double total = integrate_ball([&](double r) { return k.w(static_cast<float>(r)); }, h);
+    EXPECT_NEAR(total, 1.0, 1e-3) << "h = " << h;
+    const double exact =
+        integrate_ball([&](double r) { return density_kernel(kind_of(k), r, double(h)); }, h);
+    EXPECT_NEAR(exact, 1.0, 1e-6) << "h = " << h;
+  }
+}
+
+TYPED_TEST(ChosenKernel, NonNegativeInsideAndZeroFromTheSupportOn) {
+  for (float h : kSupports) {
+    const TypeParam k(h);
+    for (int s = 0; s <= 1000; ++s) {
+      const float r = h * float(s) / 1000.0f;
+      EXPECT_GE(k.w(r), 0.0f) << "h = " << h << " r = " << r;
+      EXPECT_LE(k.dwdr(r), 0.0f) << "h = " << h << " r = " << r;  // monotone: no attraction
+    }
+    for (float f : {1.0f, 1.0001f, 1.5f, 10.0f}) {
+      EXPECT_EQ(k.w(h * f), 0.0f) << "h = " << h << " r = " << f << " h";
+      EXPECT_EQ(k.dwdr(h * f), 0.0f) << "h = " << h << " r = " << f << " h";
+      EXPECT_EQ(density_kernel(kind_of(k), double(h) * f, h), 0.0);
+    }
+    EXPECT_GT(k.w(0.999f * h), 0.0f);
+    EXPECT_LT(k.dwdr(0.999f * h), 0.0f);
+    // Both are smooth at the centre: no force between coincident points.
+    EXPECT_EQ(k.dwdr(0.0f), 0.0f);
+  }
+}
+
+// Central differences as for the spiky kernel above (step 1e-3 h). The radii stay farther than
+// the step from the cubic spline's joint at q = 1/2, so each difference sees one piece.
+TYPED_TEST(ChosenKernel, DerivativeMatchesFiniteDifferences) {
+  for (float h : kSupports) {
+    const TypeParam k(h);
+    const double delta = 1e-3 * h;
+    for (double f : {0.05, 0.2, 0.4, 0.45, 0.55, 0.6, 0.8, 0.95}) {
+      const double r = f * h;
+      const double fd =
+          (double(k.w(float(r + delta))) - double(k.w(float(r - delta)))) / (2 * delta);
+      EXPECT_NEAR(k.dwdr(float(r)), fd, 1e-3 * std::abs(fd)) << "h = " << h << " r = " << f << " h";
+    }
+  }
+}
+
+// The float kernel agrees with density_kernel (double), which sets the particle mass.
+TYPED_TEST(ChosenKernel, DoubleAndFloatFormsAgree) {
+  for (float h : kSupports) {
+    const TypeParam k(h);
+    for (double f : {0.0, 0.1, 0.3, 0.5, 0.7, 0.9}) {
+      const double exact = density_kernel(kind_of(k), f * h, h);
+      EXPECT_NEAR(k.w(float(f * h)), exact, 1e-5 * exact) << "h = " << h << " r = " << f << " h";
+    }
+  }
+}
+
+TEST(Kernels, ChosenKernelsAtTheCentreAndByName) {
+  const double h = 0.5;
+  EXPECT_NEAR(density_kernel(KernelKind::CubicSpline, 0, h), 8 / (kPi * h * h * h), 1e-9);
+  EXPECT_NEAR(density_kernel(KernelKind::Wendland, 0, h), 21 / (2 * kPi * h * h * h), 1e-9);
+  EXPECT_NEAR(density_kernel(KernelKind::Muller, 0, h), KernelsMuller2003(0.5f).poly6(0.0f), 1e-3);
+  EXPECT_EQ(kernel_kind("muller"), KernelKind::Muller);
+  EXPECT_EQ(kernel_kind("cubic_spline"), KernelKind::CubicSpline);
+  EXPECT_EQ(kernel_kind("wendland"), KernelKind::Wendland);
+  try {
+    kernel_kind("gauss");
+    ADD_FAILURE() << "no error for an unknown kernel";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("fluid.kernel"), std::string::npos) << m;
+    EXPECT_NE(m.find("gauss"), std::string::npos) << m;
+    EXPECT_NE(m.find("wendland"), std::string::npos) << m;
   }
 }
 

@@ -26,12 +26,12 @@ TEST(Models, SeedSceneRunsNoOptionalModel) {
   const sph::ModelStats& m = sim.model_stats();
   const int64_t per_step = int64_t(sim.particles().size()) * 5;
   for (Model x : {Model::MullerPressure, Model::AveragePressureForce, Model::MullerViscosity,
-                  Model::WallDensity, Model::FixedStep, Model::Trapezoid})
+                  Model::WallDensity, Model::FixedStep, Model::Trapezoid, Model::MullerKernels})
     EXPECT_EQ(m.count(x), per_step) << sph::model_name(x);
-  for (Model x :
-       {Model::TaitPressure, Model::SymmetricPressureForce, Model::MonaghanViscosity,
-        Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard, Model::Emitters,
-        Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH}) {
+  for (Model x : {Model::TaitPressure, Model::SymmetricPressureForce, Model::MonaghanViscosity,
+                  Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard,
+                  Model::Emitters, Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH,
+                  Model::CubicSplineKernel, Model::WendlandKernel}) {
     EXPECT_EQ(m.count(x), 0) << sph::model_name(x);
     EXPECT_EQ(m.time(x), 0.0) << sph::model_name(x);
   }
