@@ -99,7 +99,29 @@ inline float KernelsMuller2003::viscosity(float r) const {
 // Each non-Müller kernel is W(r) = value_constant() shape(q) and -dW/dr = slope_constant()
 // slope(q), q = r / h, for 0 <= q; shape and slope are 0 from q = 1 on. The passes evaluate
 // shape and slope (vectorised in solver/simulation.cpp, which mirrors these formulas) and scale
-// by the constants once.
+// by the constants once. Shape gives shape(q), slope(q) and the constants' numerators:
+// value_constant() = Shape::kValue / (pi h^3), slope_constant() = Shape::kSlope / (pi h^4).
+template <class Shape>
+struct RadialKernel : Shape {
+  explicit RadialKernel(float support_radius)
+      : h(support_radius), h2(support_radius * support_radius), inv_h(1.0f / support_radius) {
+    const double hd = support_radius, pi = std::numbers::pi;
+    value_c_ = static_cast<float>(Shape::kValue / (pi * hd * hd * hd));
+    slope_c_ = static_cast<float>(Shape::kSlope / (pi * hd * hd * hd * hd));
+  }
+
+  float h;      // support radius, m
+  float h2;     // h^2
+  float inv_h;  // 1 / h
+
+  float w(float r) const { return value_c_ * Shape::shape(r * inv_h); }
+  float dwdr(float r) const { return -slope_c_ * Shape::slope(r * inv_h); }
+  float value_constant() const { return value_c_; }  // 1/m^3
+  float slope_constant() const { return slope_c_; }  // 1/m^4
+
+ private:
+  float value_c_, slope_c_;
+};
 
 // M4 cubic B-spline on the support radius h. In its usual form on the smoothing length l = h / 2,
 // s = r / l = 2 q: W = 1 / (pi l^3) (1 - 3/2 s^2 + 3/4 s^3) for s < 1, 1 / (4 pi l^3) (2 - s)^3 for
@@ -108,13 +130,8 @@ inline float KernelsMuller2003::viscosity(float r) const {
 // dq = 32 (19/960 + 11/960) = 1, with int_0^1/2 q^2 (1 - 6q^2 + 6q^3) dq = 1/24 - 3/80 + 1/64 and
 // int_1/2^1 2 q^2 (1 - q)^3 dq = 2 (1/64 - 1/80 + 1/384). -dW/dr = 48 / (pi h^4) q (2 - 3q) for
 // q < 1/2 and 48 / (pi h^4) (1 - q)^2 beyond.
-struct CubicSplineMonaghan1985 {
-  explicit CubicSplineMonaghan1985(float support_radius);
-
-  float h;      // support radius, m
-  float h2;     // h^2
-  float inv_h;  // 1 / h
-
+struct CubicSplineShape {
+  static constexpr double kValue = 8.0, kSlope = 48.0;
   static float shape(float q) {
     if (q < 0.5f) return 1.0f + 6.0f * q * q * (q - 1.0f);
     const float t = std::max(1.0f - q, 0.0f);
@@ -125,27 +142,16 @@ struct CubicSplineMonaghan1985 {
     const float t = std::max(1.0f - q, 0.0f);
     return t * t;
   }
-  float w(float r) const { return value_c_ * shape(r * inv_h); }
-  float dwdr(float r) const { return -slope_c_ * slope(r * inv_h); }
-  float value_constant() const { return value_c_; }  // 8 / (pi h^3), 1/m^3
-  float slope_constant() const { return slope_c_; }  // 48 / (pi h^4), 1/m^4
-
- private:
-  float value_c_, slope_c_;
 };
+using CubicSplineMonaghan1985 = RadialKernel<CubicSplineShape>;
 
 // Wendland C2 in 3D on the support radius h: W = 21 / (2 pi h^3) (1 - q)^4 (1 + 4q), q = r / h.
 // Normalisation: 4 pi h^3 21 / (2 pi h^3) int_0^1 q^2 (1 - q)^4 (1 + 4q) dq = 42 (1/105 + 4/280)
 // = 1 (Beta integrals B(3, 5) = 1/105, B(4, 5) = 1/280). dW/dq = 21 / (2 pi h^3) (1 - q)^3
 // (-4 (1 + 4q) + 4 (1 - q)) = -21 / (2 pi h^3) 20 q (1 - q)^3:
 // -dW/dr = 210 / (pi h^4) q (1 - q)^3.
-struct WendlandC2Wendland1995 {
-  explicit WendlandC2Wendland1995(float support_radius);
-
-  float h;      // support radius, m
-  float h2;     // h^2
-  float inv_h;  // 1 / h
-
+struct WendlandC2Shape {
+  static constexpr double kValue = 21.0 / 2.0, kSlope = 210.0;
   static float shape(float q) {
     const float t = std::max(1.0f - q, 0.0f), t2 = t * t;
     return t2 * t2 * (1.0f + 4.0f * q);
@@ -154,28 +160,8 @@ struct WendlandC2Wendland1995 {
     const float t = std::max(1.0f - q, 0.0f);
     return q * t * t * t;
   }
-  float w(float r) const { return value_c_ * shape(r * inv_h); }
-  float dwdr(float r) const { return -slope_c_ * slope(r * inv_h); }
-  float value_constant() const { return value_c_; }  // 21 / (2 pi h^3), 1/m^3
-  float slope_constant() const { return slope_c_; }  // 210 / (pi h^4), 1/m^4
-
- private:
-  float value_c_, slope_c_;
 };
-
-inline CubicSplineMonaghan1985::CubicSplineMonaghan1985(float support_radius)
-    : h(support_radius), h2(support_radius * support_radius), inv_h(1.0f / support_radius) {
-  const double hd = support_radius, pi = std::numbers::pi;
-  value_c_ = static_cast<float>(8.0 / (pi * hd * hd * hd));
-  slope_c_ = static_cast<float>(48.0 / (pi * hd * hd * hd * hd));
-}
-
-inline WendlandC2Wendland1995::WendlandC2Wendland1995(float support_radius)
-    : h(support_radius), h2(support_radius * support_radius), inv_h(1.0f / support_radius) {
-  const double hd = support_radius, pi = std::numbers::pi;
-  value_c_ = static_cast<float>(21.0 / (2.0 * pi * hd * hd * hd));
-  slope_c_ = static_cast<float>(210.0 / (pi * hd * hd * hd * hd));
-}
+using WendlandC2Wendland1995 = RadialKernel<WendlandC2Shape>;
 
 // The scene's choice (FluidDef::kernel).
 enum class KernelKind : int { Muller, CubicSpline, Wendland };

@@ -5,10 +5,10 @@
 
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "cloud.h"
 #include "solver/simulation.h"
 #include "tank.h"
 
@@ -47,8 +47,8 @@ double minus_dwdr_ref(KernelKind k, double r, double h) {
   return 0;
 }
 
-// 343 particles at random positions and velocities, h = 3 spacings, far from any wall, no
-// gravity (as tests/solver/simulation_test.cpp's random cloud).
+// The block that test::scatter_cloud turns into a random cloud of 343 particles, h = 3 spacings,
+// far from any wall, no gravity (as tests/solver/simulation_test.cpp's random cloud).
 SceneDef cloud_scene(const std::string& kernel, const std::string& force, const std::string& visc) {
   SceneDef s;
   s.domain = {{-100, -100, -100}, {100, 100, 100}};
@@ -70,16 +70,6 @@ SceneDef cloud_scene(const std::string& kernel, const std::string& force, const 
   return s;
 }
 
-void scatter(Simulation& sim, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  Particles& p = sim.particles();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.position[i] = Vec3{u(rng), u(rng), u(rng)} * 0.7f;
-    p.velocity[i] = Vec3{u(rng) + 0.3f, u(rng) - 0.2f, u(rng) + 0.1f};
-  }
-}
-
 // The AVX2 passes (or the scalar #else path on other builds) add the same float terms as the
 // reference in another order and with fused multiply-adds: per term a few ulps (~3e-7 relative).
 // So each particle's density is within ~1e-6 of the reference, and each acceleration within
@@ -95,7 +85,7 @@ TEST(KernelChoice, PassesMatchAPairSumForEveryKernelAndForceModel) {
                             Variant{"average", "monaghan"}}) {
       const SceneDef sc = cloud_scene(kernel, v.force, v.visc);
       Simulation sim(sc, 1);
-      scatter(sim, 11);
+      test::scatter_cloud(sim.particles(), 11);
       sim.evaluate();
       const Particles& p = sim.particles();
       const KernelKind kind = kernel_kind(kernel);

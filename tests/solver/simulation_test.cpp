@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "cloud.h"
 #include "solver/errors.h"
 
 namespace sph {
@@ -82,13 +83,7 @@ SceneDef far_block(Box block, bool clamp_negative_pressure) {
 
 Simulation random_cloud(uint32_t seed, bool clamp_negative_pressure) {
   Simulation sim(far_block(Box{{0, 0, 0}, {1.4f, 1.4f, 1.4f}}, clamp_negative_pressure), 1);
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  Particles& p = sim.particles();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.position[i] = Vec3{u(rng), u(rng), u(rng)} * 0.7f;
-    p.velocity[i] = Vec3{u(rng) + 0.3f, u(rng) - 0.2f, u(rng) + 0.1f};
-  }
+  test::scatter_cloud(sim.particles(), seed);
   return sim;
 }
 
