@@ -213,5 +213,40 @@ TEST(KernelChoice, HydrostaticTankStaysBalancedWithEveryKernel) {
   }
 }
 
+// DFSPH (solver/dfsph.h) with each non-Müller kernel, whose gradient then gives the solver's
+// factors, rates and corrections: the tank of tests/solver/dfsph_test.cpp (tolerance 0.1%,
+// dt <= 2 ms) settles for 1.5 s, then every solve must meet its tolerance and the tank stay at
+// rest. Measured (Release) over 0.5 s after that: cubic spline floor -3.2%, gradient 0.85 rho0 g,
+// max density error 1.5%, top speed 0.12 m/s; Wendland +10.5%, 1.16 rho0 g, 2.4%, 0.12 m/s; both
+// 0 unconverged solves at 2.8-3.0 iterations per step. Bounds: those of
+// Dfsph.HydrostaticTankHoldsRestDensityAndHydrostaticPressure for the speed (0.4 m/s) and the
+// density error (3.5%), the floor pressure within 25% (the WCSPH tank's bound above).
+TEST(KernelChoice, DfsphTankConvergesAndRestsWithEveryKernel) {
+  for (const char* kernel : {"cubic_spline", "wendland"}) {
+    SceneDef sc = test::tank(0.1f, 0.1f, 0.01f);
+    sc.fluid.kernel = kernel;
+    sc.fluid.pressure_solver = "dfsph";
+    sc.wall_particles = true;
+    sc.wall_friction = 1;
+    sc.time.adaptive = true;
+    sc.time.dt = 2e-3;
+    Simulation sim(sc, 2);
+    test::run_to(sim, 1.5, sc.time.dt);
+    const test::Hydrostatics r = test::measure(sim, 26, 0.02, sc.time.dt);
+    const DfsphStats& d = sim.model_stats().dfsph;
+    std::printf(
+        "%s dfsph: floor pressure %+.2f%% of the weight per area, gradient %.4f rho0 g, max "
+        "density error %.3f%%, max speed %.4f m/s, %s\n",
+        kernel, 100 * (r.floor_pressure / r.expected - 1), r.gradient / 9810,
+        100 * r.max_density_error, r.max_speed, dfsph_summary(d).c_str());
+    EXPECT_EQ(d.unconverged, 0) << kernel;
+    EXPECT_LE(d.density_error_max, sc.fluid.density_tolerance * (1 + 1e-6)) << kernel;
+    EXPECT_GT(d.density_iterations, 0) << kernel;
+    EXPECT_LT(r.max_density_error, 0.035) << kernel;
+    EXPECT_NEAR(r.floor_pressure / r.expected, 1.0, 0.25) << kernel;
+    EXPECT_LT(r.max_speed, 0.4) << kernel;
+  }
+}
+
 }  // namespace
 }  // namespace sph
