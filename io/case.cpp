@@ -712,10 +712,6 @@ void check_consistency(const Case& c, const Reader& r) {
         "fluid.pressure_solver = \"dfsph\" needs boundary particles on the walls: set "
         "walls.particles = true (reflecting walls alone, walls.particles = false, give the "
         "incompressible solve no wall to push against)");
-  if (s.fluid.kernel != "muller" && s.wall_density && !s.wall_particles)
-    r.fail("fluid.kernel = \"" + s.fluid.kernel +
-           "\" needs walls.density = false or walls.particles = true: the wall weight of "
-           "walls.density is the half-space integral of Mueller's poly6 kernel only");
   if (s.fluid.pressure_solver == "dfsph" && s.fluid.viscosity_model == "monaghan")
     r.fail(
         "fluid.pressure_solver = \"dfsph\" has no speed of sound, which "

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <iomanip>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
@@ -69,11 +70,22 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   tension_ = scene_.surface_tension.enabled;
   leapfrog_ = scene_.time.integrator == "leapfrog";
   sound_speed_ = sound_speed(scene_);
-  if (scene_.wall_density && kernel_ != KernelKind::Muller)
-    throw std::invalid_argument(
-        "fluid.kernel = \"" + f.kernel +
-        "\" needs walls.density = false (or walls.particles = true): the wall weight of "
-        "walls.density is the half-space integral of Mueller's poly6 kernel");
+  if (scene_.wall_density && kernel_ != KernelKind::Muller) {
+    // A wall face as a half-space of fluid at rest density at distance d = u h: its kernel sum is
+    // rho0 F(u), F(u) = int_{z > u} W dV = 2 pi int_u^1 W(q) q (q - u) dq for h = 1 (the plane
+    // z = const cuts the shell of radius q in a cap of area 2 pi q (q - u)). Simpson's rule on
+    // 512 intervals: the spline's kink at q = 1/2 costs it a relative 1e-7, far below float's W.
+    wall_weight_.resize(kWallWeightSteps + 1);
+    for (int k = 0; k <= kWallWeightSteps; ++k) {
+      const double u = double(k) / kWallWeightSteps, dq = (1.0 - u) / 512;
+      double sum = 0;
+      for (int j = 0; j <= 512; ++j) {
+        const double q = u + j * dq, wj = (j == 0 || j == 512) ? 1 : (j % 2 ? 4 : 2);
+        sum += wj * density_kernel(kernel_, q, 1.0) * q * (q - u);
+      }
+      wall_weight_[std::size_t(k)] = float(2.0 * std::numbers::pi * sum * dq / 3.0);
+    }
+  }
   if (f.pressure_solver == "dfsph") dfsph_init();
   // Fluid lattice points within a spacing of an obstacle (or inside it) are left out: the
   // obstacle's boundary particles stand in for them.
@@ -375,7 +387,10 @@ void Simulation::compute_density(const K& kernel) {
       }
 #endif
       writer.finish(out);
-      rho[i] = m * c * sum + (wall_density ? wall_density_(xi, yi, zi) : 0.0f);
+      if constexpr (kIsMuller<K>)
+        rho[i] = m * c * sum + (wall_density ? wall_density_(xi, yi, zi) : 0.0f);
+      else
+        rho[i] = m * c * sum + (wall_density ? wall_density_table_(xi, yi, zi) : 0.0f);
     }
   }
   const double sec = seconds_since(t0);
@@ -471,6 +486,21 @@ float Simulation::wall_density_(float x, float y, float z) const {
       // G(u) = u - 4u^3/3 + 6u^5/5 - 4u^7/7 + u^9/9, the antiderivative of (1 - u^2)^4.
       const float g = u * (1.0f + u2 * (-4.0f / 3 + u2 * (6.0f / 5 + u2 * (-4.0f / 7 + u2 / 9))));
       sum += 0.5f - (315.0f / 256.0f) * g;
+    }
+  return scene_.fluid.rest_density * sum;
+}
+
+float Simulation::wall_density_table_(float x, float y, float z) const {
+  const float inv_h = 1.0f / kernels_.h;
+  const float p[3] = {x, y, z};
+  float sum = 0.0f;
+  for (int a = 0; a < 3; ++a)
+    for (const float d : {p[a] - scene_.domain.min[a], scene_.domain.max[a] - p[a]}) {
+      const float t = std::max(d * inv_h, 0.0f) * float(kWallWeightSteps);
+      if (t >= float(kWallWeightSteps)) continue;
+      const int k = int(t);
+      const float f = t - float(k);
+      sum += wall_weight_[std::size_t(k)] * (1.0f - f) + wall_weight_[std::size_t(k) + 1] * f;
     }
   return scene_.fluid.rest_density * sum;
 }

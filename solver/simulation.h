@@ -235,6 +235,8 @@ class Simulation {
   double dfsph_solve(const K& kernel, bool divergence, double dt, int& iterations);
   std::size_t dfsph_memory_bytes() const;
   float wall_density_(float x, float y, float z) const;
+  // The same for a non-Müller kernel, from wall_weight_.
+  float wall_density_table_(float x, float y, float z) const;
   void advance(double dt, int mode);
   void emit();
   void sample_boundary();
@@ -255,6 +257,10 @@ class Simulation {
   KernelKind kernel_ = KernelKind::Muller;
   CubicSplineMonaghan1985 cubic_;
   WendlandC2Wendland1995 wendland_;
+  // Non-Müller kernels with walls.density: the half-space weight F(u), u = d / h the distance
+  // to the wall, at u = k / kWallWeightSteps (linear in between); F(0) = 1/2, F(1) = 0.
+  static constexpr int kWallWeightSteps = 256;
+  std::vector<float> wall_weight_;
   UniformGrid grid_;
   Particles particles_;
   int threads_;

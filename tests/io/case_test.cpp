@@ -729,11 +729,8 @@ TEST(Case, KernelKeyHasADefaultAndItsAllowedValues) {
   EXPECT_CONTAINS(error_of("{}", {"fluid.kernel=gauss"}),
                   "fluid.kernel = \"gauss\" is not allowed: use one of \"muller\", "
                   "\"cubic_spline\", \"wendland\"");
-  // The wall weight is poly6's: refused with another kernel, naming the keys to change.
-  const std::string walls = error_of("{}", {"fluid.kernel=wendland"});
-  EXPECT_CONTAINS(walls, "fluid.kernel = \"wendland\" needs walls.density = false");
-  EXPECT_NO_THROW(
-      parse_case(R"({"walls": {"density": false}})", "test.json", {"fluid.kernel=cubic_spline"}));
+  // walls.density (on by default) works with every kernel.
+  EXPECT_NO_THROW(parse_case("{}", "test.json", {"fluid.kernel=cubic_spline"}));
 }
 
 }  // namespace

@@ -151,13 +151,50 @@ TEST(KernelChoice, OnlyTheDeclaredKernelRuns) {
   }
 }
 
-// The wall weight (walls.density) is poly6's: another kernel refuses it instead of using it.
-TEST(KernelChoice, WallDensityNeedsMullersKernel) {
-  SceneDef sc = test::tank(0.05f, 0.05f, 0.005f);
-  sc.fluid.kernel = "wendland";
-  EXPECT_THROW(Simulation(sc, 1), std::invalid_argument);
-  sc.wall_density = false;
-  EXPECT_NO_THROW(Simulation(sc, 1));
+// walls.density with each kernel (its half-space integral, tabulated): the floor layer of a block
+// at rest gets about rho0, and the bulk is untouched. The wall term is a continuum: at h = 2
+// spacings it weighs the lattice layers it stands for by F(1/4) = 0.217 (poly6), 0.188 (spline),
+// 0.172 (Wendland) where the lattice sums give 0.193, 0.150, 0.128 (computed in double), so the
+// floor layer overshoots by about 0.024, 0.038 and 0.045 rho0. Measured 1.026, 1.038, 1.049 rho0
+// (0.81, 0.85, 0.88 without the term). Bound: 0.03 for Müller's (tests/solver/walls_test.cpp's),
+// 0.06 for the others, above that overshoot, far below the missing 12-19% without the term.
+TEST(KernelChoice, WallDensityGivesTheFloorLayerRestDensityWithEveryKernel) {
+  for (const char* kernel : kKernels) {
+    SceneDef s;
+    s.domain = {{0, 0, 0}, {0.2f, 0.2f, 0.2f}};
+    s.fluid.kernel = kernel;
+    s.particles.spacing = 0.01f;
+    s.particles.radius = 0.005f;
+    s.particles.support_radius = 0.02f;
+    s.particles.blocks = {{{0, 0, 0}, {0.2f, 0.1f, 0.2f}}};
+    resolve(s);
+    SceneDef off = s;
+    off.wall_density = false;
+    Simulation with(s, 1), without(off, 1);
+    with.evaluate();
+    without.evaluate();
+    auto floor_and_bulk = [](const Simulation& sim, double& floor, double& bulk) {
+      int nf = 0, nb = 0;
+      floor = bulk = 0;
+      const Particles& p = sim.particles();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const Vec3 x = p.position[i];
+        if (x.x < 0.03f || x.x > 0.17f || x.z < 0.03f || x.z > 0.17f) continue;
+        if (x.y < 0.006f) floor += p.density[i], ++nf;
+        if (x.y > 0.045f && x.y < 0.056f) bulk += p.density[i], ++nb;
+      }
+      floor /= nf, bulk /= nb;
+    };
+    double floor_on, bulk_on, floor_off, bulk_off;
+    floor_and_bulk(with, floor_on, bulk_on);
+    floor_and_bulk(without, floor_off, bulk_off);
+    std::printf("%s: floor layer %.4f rho0 with the wall term, %.4f without\n", kernel,
+                floor_on / 1000, floor_off / 1000);
+    EXPECT_NEAR(bulk_on / 1000, 1.0, 1e-3) << kernel;
+    EXPECT_EQ(bulk_on, bulk_off) << kernel;
+    EXPECT_NEAR(floor_on / 1000, 1.0, std::string(kernel) == "muller" ? 0.03 : 0.06) << kernel;
+    EXPECT_LT(floor_off / 1000, 0.9) << kernel;
+  }
 }
 
 // The particle mass is the one for which the initial lattice has rho0 with the chosen kernel.
