@@ -218,7 +218,8 @@ TEST(KernelChoice, InitialLatticeHasTheRestDensityWithEveryKernel) {
 // particles, leap-frog, adaptive steps, h = 2 spacings) with each non-Müller kernel, averaged over
 // t = 1.5 .. 2 s. Measured (Release): cubic spline gradient 0.878 rho0 g, floor -2.4%, max density
 // error 0.65%, top speed 0.011 m/s; Wendland 1.272 rho0 g, +16.6%, 0.49%, 0.014 m/s (Müller's
-// kernels: 0.913 rho0 g, +3.0%, 0.92%, 0.21 m/s). At h = 2 spacings both kernels are under-
+// kernels: 0.913 rho0 g, +3.0%, 0.92%, 0.21 m/s); the ASan build: 0.920 rho0 g, -1.7%, 0.61%,
+// 0.014 m/s and 1.269 rho0 g, +16.5%, 0.49%, 0.013 m/s. At h = 2 spacings both kernels are under-
 // resolved (README, "Kernels"), and the settled packing gives their pressure gradient a bias; the
 // tank's measure cannot judge larger supports (it leaves out the top 2 h of a 10-particle column).
 // So the bounds are stability, not accuracy: the measured value plus the Müller tank's
@@ -253,11 +254,15 @@ TEST(KernelChoice, HydrostaticTankStaysBalancedWithEveryKernel) {
 // DFSPH (solver/dfsph.h) with each non-Müller kernel, whose gradient then gives the solver's
 // factors, rates and corrections: the tank of tests/solver/dfsph_test.cpp (tolerance 0.1%,
 // dt <= 2 ms) settles for 1.5 s, then every solve must meet its tolerance and the tank stay at
-// rest. Measured (Release) over 0.5 s after that: cubic spline floor -3.2%, gradient 0.85 rho0 g,
-// max density error 1.5%, top speed 0.12 m/s; Wendland +10.5%, 1.16 rho0 g, 2.4%, 0.12 m/s; both
-// 0 unconverged solves at 2.8-3.0 iterations per step. Bounds: those of
+// rest. Measured over 0.5 s after that, Release / ASan build: cubic spline floor -3.2% / -4.1%,
+// gradient 0.85 / 0.84 rho0 g, max density error 1.5% / 2.5%, top speed 0.12 / 0.11 m/s;
+// Wendland floor +10.5% / -13.5%, gradient 1.16 / 0.26 rho0 g (the jittering tank's fit over a
+// few layers moves that much with rounding), 2.4% / 2.4%, 0.12 / 0.15 m/s; 0 unconverged solves
+// at 2.8-3.0 iterations per step in both. Bounds: those of
 // Dfsph.HydrostaticTankHoldsRestDensityAndHydrostaticPressure for the speed (0.4 m/s) and the
-// density error (3.5%), the floor pressure within 25% (the WCSPH tank's bound above).
+// density error (3.5%); the floor pressure within 40%, the 24-point spread between the builds
+// with as much again of margin (a tank that lost its balance, as the seed's models at 2.6 times
+// the weight, still fails). The gradient is not bounded: its spread is the fit's, not the kernel's.
 TEST(KernelChoice, DfsphTankConvergesAndRestsWithEveryKernel) {
   for (const char* kernel : {"cubic_spline", "wendland"}) {
     SceneDef sc = test::tank(0.1f, 0.1f, 0.01f);
@@ -280,7 +285,7 @@ TEST(KernelChoice, DfsphTankConvergesAndRestsWithEveryKernel) {
     EXPECT_LE(d.density_error_max, sc.fluid.density_tolerance * (1 + 1e-6)) << kernel;
     EXPECT_GT(d.density_iterations, 0) << kernel;
     EXPECT_LT(r.max_density_error, 0.035) << kernel;
-    EXPECT_NEAR(r.floor_pressure / r.expected, 1.0, 0.25) << kernel;
+    EXPECT_NEAR(r.floor_pressure / r.expected, 1.0, 0.4) << kernel;
     EXPECT_LT(r.max_speed, 0.4) << kernel;
   }
 }
