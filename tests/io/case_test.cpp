@@ -718,5 +718,20 @@ TEST(Case, DfsphKeysHaveDefaultsRangesAndNeedBoundaryParticles) {
   EXPECT_CONTAINS(error_of("{}", {"fluid.max_iterations=0.5"}), "must be a whole number");
 }
 
+TEST(Case, KernelKeyHasADefaultAndItsAllowedValues) {
+  EXPECT_EQ(parse_case("{}", "test.json").scene.fluid.kernel, "muller");
+  for (const char* k : {"muller", "cubic_spline", "wendland"}) {
+    const Case c = parse_case(R"({"walls": {"particles": true}})", "test.json",
+                              {std::string("fluid.kernel=") + k});
+    EXPECT_EQ(c.scene.fluid.kernel, k);
+    EXPECT_CONTAINS(describe_parameters(c), "fluid.kernel");
+  }
+  EXPECT_CONTAINS(error_of("{}", {"fluid.kernel=gauss"}),
+                  "fluid.kernel = \"gauss\" is not allowed: use one of \"muller\", "
+                  "\"cubic_spline\", \"wendland\"");
+  // walls.density (on by default) works with every kernel.
+  EXPECT_NO_THROW(parse_case("{}", "test.json", {"fluid.kernel=cubic_spline"}));
+}
+
 }  // namespace
 }  // namespace sph::io
