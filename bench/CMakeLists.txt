@@ -11,3 +11,8 @@ add_executable(sph_surface_bench surface_bench.cpp)
 target_link_libraries(sph_surface_bench PRIVATE sph::surface VTK::FiltersPoints VTK::FiltersCore
   VTK::CommonDataModel VTK::CommonExecutionModel VTK::CommonCore sph_warnings)
 vtk_module_autoinit(TARGETS sph_surface_bench MODULES VTK::FiltersPoints VTK::FiltersCore)
+
+# The surface module's splatting and marching cubes as Google Benchmarks (the same frame).
+add_executable(sph_surface_phases_bench surface_phases_bench.cpp)
+target_link_libraries(sph_surface_phases_bench PRIVATE sph::surface benchmark::benchmark
+  sph_warnings)

@@ -6,6 +6,8 @@
 //    2-thread simulation of the same case step in turn, so the machine's load hits both alike;
 //    beside it the machine's ceiling (two independent 1-thread simulations stepping at once) and
 //    each phase's own speed-up;
+//  * BM_Phase: each phase of a step alone (neighbour search, density, forces, integration) at
+//    101k particles on 1 and 2 threads, timed by the solver's phase clocks;
 //  * BM_SeedBox: milliseconds per step of the seed box.
 // Uses the same case files and loader as `sph run` (cases/*.json through sph::io::load_case).
 //
@@ -158,6 +160,46 @@ BENCHMARK(BM_TwoThreads)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(4.0);
+
+// One phase of the step alone: each iteration steps the dam break (seed's models) and counts
+// as its time what the solver's own phase clock (Simulation::phase_times()) gave that phase in
+// the step. particles_per_s: particles through the phase per second (all threads).
+// neighbours: grid build, reordering and the split position copies; density: the density pass,
+// which also builds the neighbour lists, and the pressures; forces; integration.
+double phase_of(const sph::PhaseTimes& p, int phase) {
+  switch (phase) {
+    case 0:
+      return p.neighbours;
+    case 1:
+      return p.density;
+    case 2:
+      return p.forces;
+    default:
+      return p.integration;
+  }
+}
+void BM_Phase(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0)), phase = static_cast<int>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const sph::io::Case c = dam_break(n, 0);
+  sph::Simulation sim(c.scene, threads);
+  const double dt = c.scene.time.dt;
+  for (int i = 0; i < 20; ++i) sim.step(dt);
+  for (auto _ : state) {
+    const double before = phase_of(sim.phase_times(), phase);
+    sim.step(dt);
+    state.SetIterationTime(phase_of(sim.phase_times(), phase) - before);
+  }
+  state.counters["particles_per_s"] =
+      benchmark::Counter(double(sim.particles().size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+// phase 0..3: neighbours, density, forces, integration; n = 37: 101306 particles.
+BENCHMARK(BM_Phase)
+    ->ArgsProduct({{37}, {0, 1, 2, 3}, {1, 2}})
+    ->ArgNames({"n", "phase", "threads"})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseManualTime()
+    ->Iterations(50);
 
 void BM_SeedBox(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));

@@ -27,6 +27,7 @@
 #include "surface/certify.h"
 #include "surface/reconstruct.h"
 #include "surface/vtk_threads.h"
+#include "wave_slab.h"
 
 using namespace sph;
 
@@ -37,31 +38,8 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-constexpr float kSpacing = 0.01f;  // m
-
-// Lattice columns of a slab 2 nz wide and 1 nz deep whose height follows a wave, jittered by
-// 0.1 s so the particles are no lattice; about n particles.
-std::vector<Vec3> wave_slab(std::size_t n) {
-  const int nz = std::max(4, int(std::cbrt(double(n) / 1.0)));  // x: 2 nz, y: ~nz / 2
-  const int nx = 2 * nz;
-  std::vector<Vec3> p;
-  uint32_t state = 1;
-  auto jitter = [&] {
-    state = state * 1664525u + 1013904223u;
-    return (float(state >> 8) / float(1 << 24) - 0.5f) * 0.2f * kSpacing;
-  };
-  for (int k = 0; k < nz; ++k)
-    for (int i = 0; i < nx; ++i) {
-      const double x = double(i) / nx, z = double(k) / nz;
-      const int height =
-          int(nz * (0.5 + 0.2 * std::sin(2 * std::numbers::pi * (1.5 * x + 0.5 * z))));
-      for (int j = 0; j < height; ++j)
-        p.push_back({(float(i) + 0.5f) * kSpacing + jitter(),
-                     (float(j) + 0.5f) * kSpacing + jitter(),
-                     (float(k) + 0.5f) * kSpacing + jitter()});
-    }
-  return p;
-}
+using sph::bench::kSpacing;
+using sph::bench::wave_slab;
 
 struct Result {
   SurfaceTimes t;
