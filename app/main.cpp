@@ -279,25 +279,35 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
   if (n >= 1000)
     std::cout << " (" << double(sim.memory_bytes()) / double(n) << " bytes/particle)\n";
   else
-    std::cout << " for " << n << " particle(s) now, mostly fixed buffers (grid, wall and obstacle "
-              << "samples); per-particle figures need at least 1000 particles\n";
+    std::cout << " with " << n << " particle(s) after one tiny step"
+              << (n > n0 ? " (the emitters' first)" : "")
+              << ", mostly fixed buffers (grid, wall and obstacle samples); per-particle figures "
+                 "need at least 1000 particles\n";
   const auto frames = sph::io::frame_times(s.time);
-  std::cout << "frames: " << frames.size() << " to t = " << frames.back() << " s, about "
-            << std::llround(s.time.end / s.time.dt) << " steps\n";
+  std::cout << "frames: " << frames.size() << " to t = " << frames.back() << " s, "
+            << (s.time.adaptive ? "at least " : "about ") << std::llround(s.time.end / s.time.dt)
+            << " steps"
+            << (s.time.adaptive ? " (adaptive: time.dt is the largest step; the limits below set "
+                                  "the others)"
+                                : "")
+            << "\n";
 
   // Limits now (t = 0) and with the fastest speed the scene should reach: free fall over the
   // fluid's height (and the initial and emitter speeds).
   sph::StepLimits now = sim.limits();
   const double vfall = sph::expected_max_speed(s);
   const double cfl_fall = 0.2 * s.particles.support_radius / (now.sound_speed + vfall);
+  const bool dfsph = s.fluid.pressure_solver == "dfsph";
   std::cout << "\ntime-step limits (h = support radius " << s.particles.support_radius << " m):\n"
-            << "  speed of sound c = "
-            << (s.fluid.pressure_solver == "dfsph"
-                    ? "none (dfsph is incompressible)"
-                    : (s.fluid.equation_of_state == "tait" ? "fluid.sound_speed" : "sqrt(k)"))
-            << " = " << now.sound_speed << " m/s\n"
-            << "  CFL      0.2 h / (c + v_max)      " << sec(now.cfl) << " at t = 0; "
-            << sec(cfl_fall) << " at the scene's top speed " << vfall
+            << "  speed of sound c = ";
+  if (dfsph)
+    std::cout << "none (dfsph is incompressible)\n";
+  else
+    std::cout << (s.fluid.equation_of_state == "tait" ? "fluid.sound_speed" : "sqrt(k)") << " = "
+              << now.sound_speed << " m/s\n";
+  std::cout << "  CFL      0.2 h / (c + v_max)      "
+            << (dfsph && now.max_speed < 1e-6 ? std::string("none (at rest)") : sec(now.cfl))
+            << " at t = 0; " << sec(cfl_fall) << " at the scene's top speed " << vfall
             << " m/s (free fall over the fluid's height, initial and emitter speeds)\n"
             << "  viscous  0.03 h^2 rho0 / mu       " << sec(now.viscous) << "\n"
             << "  force    0.177 sqrt(h / a_max)    " << sec(now.force)

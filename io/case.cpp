@@ -241,13 +241,14 @@ class Reader {
             const char*) {
     const json* j = find(key);
     if (!j) return;
-    if (!j->is_string()) fail(key + " must be a string, got " + type_name(*j) + " " + show(*j));
+    std::string list;
+    for (const auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
+    if (!j->is_string())
+      fail(key + " must be a string, got " + type_name(*j) + " " + show(*j) +
+           (list.empty() ? std::string() : ": use one of " + list));
     const std::string s = j->get<std::string>();
-    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end()) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "\"" : ", \"") + a + "\"";
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), s) == allowed.end())
       fail(key + " = \"" + s + "\" is not allowed: use one of " + list);
-    }
     out = s;
   }
   void boolean(const std::string& key, bool& out, const char*) {
@@ -349,16 +350,25 @@ class Reader {
 
   const std::set<std::string>& known() const { return known_; }
   // Messages start with the key path they are about: when a --set gave that key, name it.
+  // A message about two keys (a conflict) names the case and every --set among them.
   [[noreturn]] void fail(const std::string& what) const {
+    auto ends_key = [&](std::size_t at) {
+      return at == what.size() || (!std::isalnum(static_cast<unsigned char>(what[at])) &&
+                                   what[at] != '_' && what[at] != '.');
+    };
+    std::string sets;
     for (auto it = overrides_.rbegin(); it != overrides_.rend(); ++it) {
       const std::string key = it->substr(0, it->find('='));
-      if (what.rfind(key, 0) == 0 &&
-          (what.size() == key.size() ||
-           (!std::isalnum(static_cast<unsigned char>(what[key.size()])) &&
-            what[key.size()] != '_' && what[key.size()] != '.')))
+      if (what.rfind(key, 0) == 0 && ends_key(key.size()))
         throw CaseError("--set " + *it + ": " + what);
+      for (std::size_t at = what.find(key); at != std::string::npos; at = what.find(key, at + 1))
+        if ((at == 0 || what[at - 1] == ' ' || what[at - 1] == '(') && ends_key(at + key.size())) {
+          if (sets.find("--set " + *it) == std::string::npos)
+            sets += (sets.empty() ? " with --set " : ", --set ") + *it;
+          break;
+        }
     }
-    throw CaseError(source_ + ": " + what);
+    throw CaseError(source_ + sets + ": " + what);
   }
   static std::string num(double x) {
     std::ostringstream s;

@@ -661,8 +661,15 @@ RunReport run_case(const Case& c, const RunOptions& o) {
   return execute(c, o, nullptr);
 }
 
+std::string not_an_output_folder(const fs::path& out) {
+  std::error_code ec;
+  if (!fs::exists(out, ec) || fs::is_directory(out, ec)) return "";
+  return out.string() + ": is a file, not an output folder: give the folder `sph run -o OUT` wrote";
+}
+
 RunReport resume_run(const RunOptions& o) {
   const fs::path case_file = o.out / "case.json";
+  if (const std::string m = not_an_output_folder(o.out); !m.empty()) throw CheckpointError(m);
   std::error_code ec;
   if (!fs::is_directory(o.out, ec))
     throw CheckpointError(o.out.string() + ": no such folder to resume");

@@ -80,6 +80,10 @@ RunReport resume_run(const RunOptions& options);
 // series, the surface series when there is one, the obstacles' samples when there are some.
 std::string view_script(bool surface, bool obstacles);
 
+// "" when out is a folder or does not exist; otherwise (a file given where sph wants an output
+// folder, e.g. the case file) a message naming it and what to give instead.
+std::string not_an_output_folder(const std::filesystem::path& out);
+
 // Frame times of a case: 0, dt_f, 2 dt_f, ... up to time.end (and time.end itself if it is not a
 // multiple). Exposed so tests can check a .pvd against it.
 std::vector<double> frame_times(const TimeDef& time);

@@ -87,6 +87,7 @@ struct Inputs {
 };
 
 Inputs read_inputs(const fs::path& out) {
+  if (const std::string m = not_an_output_folder(out); !m.empty()) throw BadFileError(m);
   std::error_code ec;
   if (!fs::is_regular_file(out / "case.json", ec))
     throw BadFileError((out / "case.json").string() + ": no such file (is " + out.string() +
@@ -108,6 +109,7 @@ void require_surface_keys(const std::vector<std::string>& overrides) {
 
 Case surface_settings(const fs::path& out, const std::vector<std::string>& overrides) {
   require_surface_keys(overrides);
+  if (const std::string m = not_an_output_folder(out); !m.empty()) throw BadFileError(m);
   std::error_code ec;
   if (!fs::is_regular_file(out / "case.json", ec))
     throw BadFileError((out / "case.json").string() + ": no such file (is " + out.string() +
@@ -273,6 +275,7 @@ bool CheckReport::watertight() const {
 }
 
 CheckReport check_series(const fs::path& out, std::ostream& console) {
+  if (const std::string m = not_an_output_folder(out); !m.empty()) throw BadFileError(m);
   std::error_code ec;
   if (fs::is_directory(out, ec) && !fs::exists(out / "surface.pvd", ec))
     throw BadFileError(out.string() +

@@ -68,6 +68,18 @@ TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
                       " --set particles.precision=double --set fluid.pressure_solver=dfsph"
                       " --set walls.particles=true"),
                   {"particles.precision", "dfsph", "float"}, out);
+  // A conflict between the case and a --set names both.
+  expect_rejected(run(kSph + " run " + (kSource / "cases/dam_break_dfsph.json").string() + o +
+                      " --set walls.particles=false"),
+                  {"dam_break_dfsph.json with --set walls.particles=false", "needs boundary"}, out);
+  expect_rejected(run(kSph + " run " + seed() + o + " --set fluid.kernel=1"),
+                  {"fluid.kernel must be a string", "\"cubic_spline\""}, out);
+  // A file where an output folder belongs is named as a file.
+  for (const char* cmd : {" check ", " surface ", " run --resume "}) {
+    const Result r = run(kSph + cmd + seed());
+    EXPECT_EQ(r.status, 2) << cmd << r.out;
+    EXPECT_NE(r.out.find("is a file, not an output folder"), std::string::npos) << cmd << r.out;
+  }
   expect_rejected(run(kSph + " run " + seed() + o + " --set output.format=vtk"),
                   {"output.format", "\"vtk\"", "vtp", "vtu"}, out);
   const fs::path typo = write_case("typo.json", R"({"time": {"dt": 0.01, "ned": 1}})");
