@@ -466,6 +466,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    // Like every other refusal, a command-line error starts with "error:" (--help does not).
+    if (e.get_exit_code() != 0) std::cerr << "error: ";
     const int rc = app.exit(e);
     return rc == 0 ? kOk : kBadInput;
   }

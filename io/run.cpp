@@ -690,7 +690,8 @@ RunReport resume_run(const RunOptions& o) {
   ResumePoint r;
   std::string failures;
   bool found = false;
-  for (const fs::path& f : files) {
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    const fs::path& f = files[k];
     try {
       r.checkpoint = read_checkpoint(f);
       const std::size_t frame = r.checkpoint.frame;
@@ -705,7 +706,9 @@ RunReport resume_run(const RunOptions& o) {
       break;
     } catch (const CheckpointError& e) {
       failures += std::string(failures.empty() ? "" : "; ") + e.what();
-      r.warnings.push_back(std::string(e.what()) + "; trying an older checkpoint");
+      r.warnings.push_back(std::string(e.what()) + (k + 1 < files.size()
+                                                        ? "; trying an older checkpoint"
+                                                        : "; no older checkpoint is left"));
       if (o.warnings) *o.warnings << "warning: " << r.warnings.back() << "\n";
     }
   }

@@ -113,6 +113,7 @@ TEST_F(ResumeCli, WhatResumeRefusesIsBadInput) {
   };
   // --resume continues OUT/case.json as it is: no other case, folder or override with it.
   expect_2(seed + " --resume " + out.string(), "excludes");
+  expect_2(seed + " --resume " + out.string(), "error: ");  // the command line's own errors too
   expect_2("--resume " + out.string() + " --set time.end=1", "excludes");
   expect_2("--resume " + out.string() + " -o " + (dir_ / "x").string(), "excludes");
   expect_2("--quiet", "needs a case file, or --resume OUT");
@@ -138,6 +139,15 @@ TEST_F(ResumeCli, WhatResumeRefusesIsBadInput) {
     std::ofstream(e.path(), std::ios::binary | std::ios::trunc) << b;
   }
   expect_2("--resume " + out.string(), "CRC-32");
+  // Newest first: every one but the oldest says an older one is tried; the oldest, that none is
+  // left.
+  {
+    const Result r = run(kSph + " run --resume " + out.string());
+    const std::size_t last = r.out.rfind("warning: ");
+    ASSERT_NE(last, std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("no older checkpoint is left", last), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("trying an older checkpoint", last), std::string::npos) << r.out;
+  }
   fs::remove_all(out / "checkpoints");
   expect_2("--resume " + out.string(), "no checkpoint");
   fs::remove(out / "case.json");
