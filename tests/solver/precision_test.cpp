@@ -49,7 +49,8 @@ TEST(Precision, DoubleKeepsSmallStepsThatFloatRoundsAwayFarFromTheOrigin) {
   // Float loses most of the early increments: measured 2.9 mm short (5.9%); double 0.022 mm
   // (the float the array rounds it to).
   EXPECT_GT(std::abs(f.drop - f.exact), 10 * 3.1e-5) << "float drop " << f.drop;
-  // Near the origin both agree with the exact fall (the float step there is 1e-9 m).
+  // Near the origin both agree with the exact fall (the float step there is 1e-9 m); measured
+  // 3.3e-7 m off in float, 1.2e-9 m in double.
   const Fall fo = fall("float", 0.5, steps, dt), dd = fall("double", 0.5, steps, dt);
   EXPECT_NEAR(fo.drop, fo.exact, 2e-6);
   EXPECT_NEAR(dd.drop, dd.exact, 1e-7);
@@ -68,7 +69,8 @@ TEST(Precision, DoubleStateIsTheSamePhysicsAndCheckpointsExactly) {
   EXPECT_EQ(f.model_stats().count(Model::DoublePrecision), 0);
   EXPECT_EQ(d.model_stats().count(Model::DoublePrecision),
             int64_t(d.particles().size()) * d.steps());
-  // Particles sort by cell, so compare by id; 0.02 s of settling moves them ~1 mm.
+  // Particles sort by cell, so compare by id; 0.02 s of settling moves them ~1 mm. Measured:
+  // at most 4.0e-4 spacings apart.
   std::vector<sph::Vec3> xf(f.particles().size()), xd(xf.size());
   for (std::size_t i = 0; i < xf.size(); ++i) {
     xf[std::size_t(f.particles().id[i])] = f.particles().position[i];
