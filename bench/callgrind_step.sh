@@ -14,6 +14,7 @@
 #   bench/callgrind_step.sh [build/bin/sph [--set key=value ...]]
 #   bench/callgrind_step.sh build/bin/sph --set fluid.equation_of_state=muller \
 #     --set fluid.stiffness=400 --set fluid.pressure_force=average --set walls.particles=false \
+#     --set fluid.gradient_correction=none --set walls.drag_coefficient=0 \
 #     --set time.integrator=trapezoid
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,7 +29,7 @@ particle_steps=$((8192 * 11))
 # Every solver phase: the Simulation passes, the grid build and the reordering (Particles::permute
 # and the gathers it runs), each OpenMP outlined body on its own line; then their total.
 callgrind_annotate "$out/cg.out" 2>/dev/null |
-  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces|wall_density_)|UniformGrid::build|Particles::permute|namespace\)::gather</ {
+  awk -v ps="$particle_steps" '/Simulation::(compute_density|compute_pressure|compute_accelerations|find_neighbours|advance|add_boundary_density|add_boundary_forces|compute_gradient_correction|wall_density_)|UniformGrid::build|Particles::permute|namespace\)::gather</ {
       gsub(",", "", $1); name = $0; sub(/.*\?\?\?:/, "", name); sub(/\(.*/, "", name); gsub(/sph::/, "", name); sub(/.*::/, "", name);
       if ($0 ~ /namespace\)::gather</ || $0 ~ /Particles::permute/) name = "permute";
       if ($0 ~ /UniformGrid::build/) name = "grid build";

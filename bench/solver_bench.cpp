@@ -47,7 +47,8 @@ double process_cpu_seconds() {
 
 // The dam break with a column of n x 2n x n particles (2 n^3 in all); h, radius and dt scale
 // with the spacing so the physics per particle is the same at every size.
-// models: 1 = the case's own (Tait, symmetric pressure force, leap-frog, wall particles), 0 = the
+// models: 1 = the case's own (Tait, symmetric pressure force with the gradient correction,
+// leap-frog, free-slip wall particles with the wall drag), 0 = the
 // seed's (Müller's law with k = 400, the average pressure force, the trapezoid update, the wall
 // density term), the figures the README quoted before the case moved to the validated models.
 sph::io::Case dam_break(int n, int models = 1) {
@@ -64,7 +65,8 @@ sph::io::Case dam_break(int n, int models = 1) {
   if (models == 0)
     for (const char* k : {"fluid.equation_of_state=muller", "fluid.stiffness=400",
                           "fluid.pressure_force=average", "time.integrator=trapezoid",
-                          "walls.particles=false", "walls.density=true"})
+                          "walls.particles=false", "walls.density=true",
+                          "fluid.gradient_correction=none", "walls.drag_coefficient=0"})
       sets.push_back(k);
   return sph::io::load_case(std::string(SPH_SOURCE_DIR) + "/cases/dam_break.json", sets);
 }

@@ -90,6 +90,8 @@ void describe(V& v, Case& c) {
            "Tait's c0 (B = rho0 c0^2 / 7); 0 = 10 x the scene's top speed");
   v.text("fluid.pressure_force", s.fluid.pressure_force, {"average", "symmetric"},
          "(p_i + p_j) / (2 rho_i rho_j) or p_i / rho_i^2 + p_j / rho_j^2");
+  v.text("fluid.gradient_correction", s.fluid.gradient_correction, {"none", "scalar"},
+         "scalar: symmetric pressure force renormalised by 1 / kappa_i (Bonet & Lok's trace)");
   v.text("fluid.viscosity_model", s.fluid.viscosity_model, {"muller", "monaghan"},
          "Mueller's Laplacian (uses viscosity) or Monaghan's artificial");
   v.number("fluid.artificial_viscosity", s.fluid.artificial_viscosity, "1", Range{0, 10},
@@ -124,6 +126,8 @@ void describe(V& v, Case& c) {
             "boundary particles on the walls (Akinci 2012); replaces walls.density");
   v.number("walls.friction", s.wall_friction, "1", Range{0, 1},
            "viscosity against boundary particles: 0 free slip, 1 no slip");
+  v.number("walls.drag_coefficient", s.wall_drag, "1", Range{0, 1},
+           "C_f of the wall shear tau = rho C_f |u_t| u_t (smooth walls ~0.004); 0 = off");
   v.emitters("emitters", s.emitters, "nozzles that add fluid");
   v.number("time.dt", s.time.dt, "s", open_lo(0, 1e3), "fixed time step");
   v.number("time.end", s.time.end, "s", Range{0, 1e7}, "simulated end time");
@@ -728,6 +732,15 @@ void check_consistency(const Case& c, const Reader& r) {
     r.fail(
         "particles.precision = \"double\" works with fluid.pressure_solver = \"wcsph\" only: "
         "dfsph's pressure solve updates the velocities in float; use \"float\" with dfsph");
+  if (s.wall_drag > 0.0f && !s.wall_particles)
+    r.fail("walls.drag_coefficient = " + Reader::num(s.wall_drag) +
+           " acts through boundary particles: set walls.particles = true, or 0 for no drag");
+  if (s.fluid.gradient_correction == "scalar" && s.fluid.pressure_solver == "wcsph" &&
+      s.fluid.pressure_force != "symmetric")
+    r.fail(
+        "fluid.gradient_correction = \"scalar\" corrects the symmetric pressure force: it needs "
+        "fluid.pressure_force = \"symmetric\" (now \"" + s.fluid.pressure_force +
+        "\"), or fluid.gradient_correction = \"none\" with \"average\"");
   if (s.fluid.pressure_solver == "dfsph" && s.fluid.viscosity_model == "monaghan")
     r.fail(
         "fluid.pressure_solver = \"dfsph\" has no speed of sound, which "

@@ -55,22 +55,6 @@ void Simulation::dfsph_init() {
   particles_.add_field(kKappaV, 1);
 }
 
-namespace {
-// grad W(x_i - x_j) = -f d with d = x_i - x_j: for Müller's kernels the spiky gradient,
-// f = 3 c (h - r)^2 / r, otherwise f = slope_c slope(r / h) / r (solver/kernels.h); 0 for
-// coincident points, which have no direction.
-inline float gradient_factor(const KernelsMuller2003&, float r2, float h, float cs, float tiny2) {
-  if (r2 <= tiny2) return 0.0f;
-  const float r = std::sqrt(r2), hr = std::max(h - r, 0.0f);
-  return cs * hr * hr / r;
-}
-template <class K>
-float gradient_factor(const K& kernel, float r2, float, float, float tiny2) {
-  if (r2 <= tiny2) return 0.0f;
-  const float r = std::sqrt(r2);
-  return kernel.slope_constant() * kernel.slope(r * kernel.inv_h) / r;
-}
-}  // namespace
 
 void Simulation::dfsph_prepare() {
   with_kernel([this](const auto& k) { dfsph_prepare(k); });

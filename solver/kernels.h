@@ -194,4 +194,19 @@ inline double density_kernel(KernelKind kind, double r, double h) {
   return 315.0 / (64.0 * pi * std::pow(h, 9)) * std::pow(h * h - r * r, 3);
 }
 
+// grad W(x_i - x_j) = -f d with d = x_i - x_j, f in 1/m^5: for Müller's kernels the spiky
+// gradient, f = 3 c (h - r)^2 / r (cs = 3 c), otherwise f = slope_c slope(r / h) / r; 0 for
+// coincident points (r^2 <= tiny2), which have no direction.
+inline float gradient_factor(const KernelsMuller2003&, float r2, float h, float cs, float tiny2) {
+  if (r2 <= tiny2) return 0.0f;
+  const float r = std::sqrt(r2), hr = std::max(h - r, 0.0f);
+  return cs * hr * hr / r;
+}
+template <class K>
+float gradient_factor(const K& kernel, float r2, float, float, float tiny2) {
+  if (r2 <= tiny2) return 0.0f;
+  const float r = std::sqrt(r2);
+  return kernel.slope_constant() * kernel.slope(r * kernel.inv_h) / r;
+}
+
 }  // namespace sph

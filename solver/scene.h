@@ -44,6 +44,20 @@ struct FluidDef {
   //   "average":   a_i = -sum_j m (p_i + p_j) / (2 rho_i rho_j) grad W   (Müller 2003, the seed's)
   //   "symmetric": a_i = -sum_j m (p_i / rho_i^2 + p_j / rho_j^2) grad W (Monaghan 1992)
   std::string pressure_force = "average";
+  // Kernel-gradient correction of the pressure force (the symmetric form; DFSPH ignores it):
+  //   "none":   the kernel's gradient as it is (the seed's);
+  //   "scalar": each particle's pressure in the momentum equation is scaled by 1 / kappa_i,
+  //             kappa_i = -(1/3) (sum_j V_j x_ij . grad W_ij + sum_b V_b x_ib . grad W_ib), the
+  //             isotropic part (a third of the trace) of the correction matrix of Bonet & Lok,
+  //             "Variational and momentum preservation aspects of SPH formulations", CMAME 180
+  //             (1999). A linear pressure field's gradient is then exact wherever the
+  //             neighbourhood is isotropic; uncorrected, the sums see it times kappa (0.956 on a
+  //             cubic lattice at h = 2 spacings, 0.92 in a settled tank), so a fluid at rest
+  //             holds itself up with an equation-of-state pressure 1 / kappa too high. kappa_i is
+  //             floored at kMinGradientCorrection's value so that particles with few neighbours
+  //             (free surface, splashes) are not stiffened without bound. A per-particle scalar
+  //             keeps the pair forces equal and opposite, so momentum is conserved.
+  std::string gradient_correction = "none";
   // Viscosity:
   //   "muller":   mu sum_j m (v_j - v_i) / (rho_i rho_j) lap W_visc   (Müller 2003, the seed's)
   //   "monaghan": artificial viscosity Pi_ij = -alpha c l (v_ij . x_ij) / (rho_ij (r^2 + 0.01 l^2))
@@ -62,7 +76,8 @@ struct FluidDef {
   // Pressure:
   //   "wcsph": weakly compressible, from the equation of state above (the seed's);
   //   "dfsph": incompressible, Bender & Koschier's divergence-free SPH (solver/dfsph.h), which
-  //            ignores equation_of_state, stiffness, sound_speed, pressure_force and the clamp,
+  //            ignores equation_of_state, stiffness, sound_speed, pressure_force,
+  //            gradient_correction and the clamp,
   //            has no sound speed in its CFL limit, and needs boundary particles (walls.particles).
   std::string pressure_solver = "wcsph";
   // DFSPH: the mean density error (|rho* - rho0| / rho0 over compressed particles) at which the
@@ -168,6 +183,19 @@ struct SceneDef {
   // How much of the fluid's viscosity acts between fluid and boundary particles (walls and
   // obstacles at rest), 0..1: 0 lets the fluid slide freely, 1 is a no-slip wall.
   float wall_friction = 0.0f;
+  // Turbulent wall shear stress against boundary particles (walls and obstacles at rest), the
+  // quadratic (Chezy) resistance law tau_w = rho C_f |u_t| u_t, u_t the fluid's velocity along
+  // the wall: C_f, 1 (0 = off). Dressler, "Hydraulic resistance effect upon the dam-break
+  // functions", J. Res. Natl. Bur. Stand. 49 (1952), and Whitham, Proc. R. Soc. A 227 (1955),
+  // showed that this resistance is what holds a dam-break surge's tip back from the frictionless
+  // front. It stands for the boundary layer of a fluid as thin as water, which no particle
+  // resolution here resolves (about 0.5 mm at t = 0.2 s for nu = 1e-6 m^2/s), so unlike
+  // wall_friction's viscous stress it does not change as h shrinks. The stress is spread over
+  // the fluid next to the wall by |sum_b V_b grad W_ib|, a smoothed delta of the wall surface,
+  // scaled so that over a flat wall the fluid's particles together feel exactly tau_w per area.
+  // Smooth glass or perspex channels: about 0.004 (Manning n = 0.0095 s/m^(1/3) at 1 cm depth,
+  // C_f = g n^2 / depth^(1/3); a turbulent flat plate at Re_x = 1e5 gives 0.006).
+  float wall_drag = 0.0f;
   std::vector<ObstacleDef> obstacles;
   std::vector<EmitterDef> emitters;
   SurfaceTensionDef surface_tension;

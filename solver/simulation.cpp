@@ -40,7 +40,9 @@ const char* model_name(Model m) {
                                           "double precision state",
                                           "muller kernels",
                                           "cubic spline kernel",
-                                          "wendland kernel"};
+                                          "wendland kernel",
+                                          "gradient correction",
+                                          "wall drag"};
   static_assert(std::size(names) == std::size_t(Model::kCount));
   return names[int(m)];
 }
@@ -52,6 +54,17 @@ double StepLimits::min() const {
 const char* StepLimits::limiting() const {
   const double m = min();
   return m == cfl ? "CFL" : (m == viscous ? "viscous" : "force");
+}
+
+// r (-dW/dr) of the pressure kernel at r <= h: -x . grad W for |x| = r. No division, so r = 0
+// gives 0.
+inline float r_slope(const KernelsMuller2003& k, float r) {
+  const float hr = k.h - r;
+  return 3.0f * k.spiky_constant() * hr * hr * r;
+}
+template <class K>
+float r_slope(const K& k, float r) {
+  return k.slope_constant() * k.slope(r * k.inv_h) * r;
 }
 
 Simulation::Simulation(const SceneDef& scene, int threads)
@@ -67,6 +80,11 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   const FluidDef& f = scene_.fluid;
   tait_ = f.equation_of_state == "tait";
   symmetric_ = f.pressure_force == "symmetric";
+  // DFSPH solves for its own pressure and ignores the correction, as it ignores pressure_force.
+  gradient_correction_ = f.gradient_correction == "scalar" && f.pressure_solver == "wcsph";
+  if (gradient_correction_ && !symmetric_)
+    throw std::invalid_argument(
+        "fluid.gradient_correction = \"scalar\" needs fluid.pressure_force = \"symmetric\"");
   monaghan_ = f.viscosity_model == "monaghan";
   tension_ = scene_.surface_tension.enabled;
   leapfrog_ = scene_.time.integrator == "leapfrog";
@@ -172,6 +190,31 @@ void Simulation::sample_boundary() {
     bpsi_[b] = static_cast<float>(gamma * rho0 / sum);
   }
   bgrid_.drop_order();  // the samples never move: only runs() is needed from here on
+  if (scene_.wall_drag > 0.0f) {
+    // The wall delta's integral across the fluid side of a flat wall made as the walls are
+    // (layers of the lattice at s/2, 3s/2, ... behind it, psi = m): fluid layers at s/2, 3s/2,
+    // ... in front, each particle's |sum_b V_b dW/dy| (the other components cancel) times its
+    // volume per column, V / s^2 with V = m / rho0 (not s: the mass that gives the lattice rho0
+    // makes m / rho0 differ from s^3 by the kernel sum's error), so that sum_i m a_i over the
+    // fluid at a flat wall is exactly rho0 C_f |u_t| u_t times the wall's area.
+    const int layers = std::max(1, int(std::ceil(kernels_.h / s - 1e-4f)) - 1);
+    const long reach = long(std::ceil(kernels_.h / s)) + 1;
+    const double vb = double(scene_.fluid.particle_mass) / scene_.fluid.rest_density, h = kernels_.h;
+    double total = 0;
+    for (int k = 0; (k + 0.5) * s < 2 * h; ++k) {
+      double gy = 0;
+      for (int l = 0; l < layers; ++l)
+        for (long i = -reach; i <= reach; ++i)
+          for (long j = -reach; j <= reach; ++j) {
+            const double dy = (k + 0.5) * s + (l + 0.5) * s;
+            const double r = std::sqrt(double(i * i + j * j) * s * s + dy * dy);
+            if (r >= h) continue;
+            with_kernel([&](const auto& kern) { gy += vb * r_slope(kern, float(r)) * dy / (r * r); });
+          }
+      total += vb / (double(s) * s) * gy;
+    }
+    drag_norm_ = total > 0 ? 1.0 / total : 0.0;
+  }
 }
 
 void Simulation::find_neighbours() {
@@ -293,6 +336,19 @@ float density_constant(const K& k) {
 }
 }  // namespace
 
+#if defined(__AVX2__)
+inline __m256 r_slope8(const KernelsMuller2003& k, __m256 r) {
+  const __m256 hr = _mm256_sub_ps(_mm256_set1_ps(k.h), r);
+  return _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(3.0f * k.spiky_constant()), _mm256_mul_ps(hr, hr)), r);
+}
+template <class K>
+__m256 r_slope8(const K& k, __m256 r) {
+  return _mm256_mul_ps(
+      _mm256_mul_ps(_mm256_set1_ps(k.slope_constant()), slope8(k, _mm256_mul_ps(r, _mm256_set1_ps(k.inv_h)))),
+      r);
+}
+#endif
+
 void Simulation::compute_density() {
   with_kernel([this](const auto& k) { compute_density(k); });
 }
@@ -407,10 +463,15 @@ void Simulation::compute_density(const K& kernel) {
 }
 
 void Simulation::add_boundary_density() {
-  with_kernel([this](const auto& k) { add_boundary_density(k); });
+  with_kernel([this](const auto& k) {
+    if (gradient_correction_)
+      add_boundary_density<std::decay_t<decltype(k)>, true>(k);
+    else
+      add_boundary_density<std::decay_t<decltype(k)>, false>(k);
+  });
 }
 
-template <class K>
+template <class K, bool Correction>
 void Simulation::add_boundary_density(const K& kernel) {
   const auto t0 = SteadyClock::now();
   const long n = static_cast<long>(particles_.size());
@@ -422,12 +483,17 @@ void Simulation::add_boundary_density(const K& kernel) {
   const float* psi = bpsi_.data();
   bnear2_.resize(std::size_t(n));
   float* near = bnear2_.data();
+  // fluid.gradient_correction: the walls' part of kappa_i, sum_b psi_b r (-dW/dr), depends on
+  // the positions only, so it is summed here, where the samples are visited anyway.
+  [[maybe_unused]] float* gc = nullptr;
+  if constexpr (Correction) gcorr_.resize(std::size_t(n)), gc = gcorr_.data();
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) if (n > 4096)
   for (long i = 0; i < n; ++i) {
     const Vec3 xi{px[i], py[i], pz[i]};
     uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
     const int runs = bgrid_.runs(xi, rb, re);
     float sum = 0.0f, nearest2 = h2;
+    [[maybe_unused]] float wall = 0.0f;
     for (int r = 0; r < runs; ++r)
       for (uint32_t b = rb[r]; b < re[r]; ++b) {
         const float r2 = length2(xi - bx[b]);
@@ -438,13 +504,85 @@ void Simulation::add_boundary_density(const K& kernel) {
         } else if (d > 0.0f) {
           sum += psi[b] * kernel.shape(std::sqrt(r2) * inv_h);
         }
+        if constexpr (Correction)
+          if (d > 0.0f) wall += psi[b] * r_slope(kernel, std::sqrt(r2));
       }
     rho[i] += c * sum;
     near[i] = nearest2;
+    if constexpr (Correction) gc[i] = wall;
   }
   const double sec = seconds_since(t0);
   times_.density += sec;
   count(Model::BoundaryParticles, sec, n);
+}
+
+void Simulation::compute_gradient_correction() {
+  with_kernel([this](const auto& k) { compute_gradient_correction(k); });
+}
+
+template <class K>
+void Simulation::compute_gradient_correction(const K& kernel) {
+  const auto t0 = SteadyClock::now();
+  const uint32_t n = static_cast<uint32_t>(particles_.size());
+  const float *px = xyz_.data(), *py = px + xyz_stride_, *pz = py + xyz_stride_;
+  const float* rho = particles_.density.data();
+  const float m = scene_.fluid.particle_mass, inv_rho0 = 1.0f / scene_.fluid.rest_density;
+  // add_boundary_density() left each particle's wall part, sum_b psi_b r (-dW/dr), in gcorr_.
+  if (bx_.empty()) gcorr_.assign(n, 0.0f);
+  float* gc = gcorr_.data();
+  // 1 / rho_j, gathered below, in q_'s storage: compute_pressure() overwrites it next.
+  q_.resize(n);
+  float* inv_rho = q_.data();
+#pragma omp parallel for simd num_threads(threads_) if (n > 16384)
+  for (uint32_t i = 0; i < n; ++i) inv_rho[i] = 1.0f / rho[i];
+  constexpr uint32_t kBlock = 1024;
+  const long blocks = long((n + kBlock - 1) / kBlock);
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 1) if (blocks > 1)
+  for (long q = 0; q < blocks; ++q) {
+    const uint32_t lo = uint32_t(q) * kBlock, hi = std::min(n, lo + kBlock);
+    for_each_neighbour_list(lo, hi, [&](uint32_t i, const NeighbourLists::List& list) {
+      const float xi = px[i], yi = py[i], zi = pz[i];
+      float fluid = 0;  // sum_j r (-dW/dr) / rho_j
+#if defined(__AVX2__)
+      {
+        const __m256 xv = _mm256_set1_ps(xi), yv = _mm256_set1_ps(yi), zv = _mm256_set1_ps(zi);
+        const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        const __m256i iv = _mm256_set1_epi32(int(i)), countv = _mm256_set1_epi32(int(list.count));
+        const Vec3* pos = particles_.position.data();
+        __m256 acc = _mm256_setzero_ps();
+        for (uint32_t k = 0; k < list.count; k += 8) {
+          const __m256i validi =
+              _mm256_cmpgt_epi32(countv, _mm256_add_epi32(_mm256_set1_epi32(int(k)), lane));
+          // Lanes past the end read particle i itself (r = 0: a zero term) and are masked too.
+          const __m256i j = _mm256_blendv_epi8(iv, list.index8(k), validi);
+          // The positions by eight loads and a transpose (as the force pass): cheaper than
+          // three gathers.
+          alignas(32) uint32_t js[8];
+          _mm256_store_si256(reinterpret_cast<__m256i*>(js), j);
+          __m256 xj, yj, zj;
+          transpose8(pos, js, xj, yj, zj);
+          const __m256 dx = _mm256_sub_ps(xv, xj), dy = _mm256_sub_ps(yv, yj), dz = _mm256_sub_ps(zv, zj);
+          const __m256 r = _mm256_sqrt_ps(_mm256_add_ps(
+              _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)), _mm256_mul_ps(dz, dz)));
+          const __m256 term = _mm256_mul_ps(r_slope8(kernel, r), _mm256_i32gather_ps(inv_rho, j, 4));
+          acc = _mm256_add_ps(acc, _mm256_and_ps(term, _mm256_castsi256_ps(validi)));
+        }
+        fluid = horizontal_sum(acc);
+      }
+#else
+      for (uint32_t k = 0; k < list.count; ++k) {
+        const uint32_t j = list[k];
+        const float dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
+        fluid += r_slope(kernel, std::sqrt(dx * dx + dy * dy + dz * dz)) * inv_rho[j];
+      }
+#endif
+      const float kappa = (m * fluid + inv_rho0 * gc[i]) * (1.0f / 3.0f);
+      gc[i] = 1.0f / std::max(kappa, kMinGradientCorrection);
+    });
+  }
+  const double sec = seconds_since(t0);
+  times_.density += sec;
+  count(Model::GradientCorrection, sec, int64_t(n));
 }
 
 void Simulation::compute_pressure() {
@@ -472,6 +610,11 @@ void Simulation::compute_pressure() {
     float* q = q_.data();
 #pragma omp parallel for simd num_threads(threads_) if (n > 16384)
     for (long i = 0; i < n; ++i) q[i] = p[i] / (rho[i] * rho[i]);
+    if (gradient_correction_) {
+      const float* gc = gcorr_.data();
+#pragma omp parallel for simd num_threads(threads_) if (n > 16384)
+      for (long i = 0; i < n; ++i) q[i] *= gc[i];
+    }
   }
   const double sec = seconds_since(t0);
   times_.density += sec;
@@ -734,10 +877,21 @@ void Simulation::compute_accelerations([[maybe_unused]] const K& kernel) {
 }
 
 void Simulation::add_boundary_forces() {
-  with_kernel([this](const auto& k) { add_boundary_forces(k); });
+  with_kernel([this](const auto& k) {
+    using K = std::decay_t<decltype(k)>;
+    const bool drag = scene_.wall_drag > 0.0f;
+    if (drag && gradient_correction_)
+      add_boundary_forces<K, true, true>(k);
+    else if (drag)
+      add_boundary_forces<K, true, false>(k);
+    else if (gradient_correction_)
+      add_boundary_forces<K, false, true>(k);
+    else
+      add_boundary_forces<K, false, false>(k);
+  });
 }
 
-template <class K>
+template <class K, bool Drag, bool Correction>
 void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
   const auto t0 = SteadyClock::now();
   const long n = static_cast<long>(particles_.size());
@@ -751,6 +905,7 @@ void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
   if constexpr (!kIsMuller<K>) slope_c = kernel.slope_constant(), inv_h = kernel.inv_h;
   const Vec3* bx = bx_.data();
   const float* psi = bpsi_.data();
+  [[maybe_unused]] const float* gc = gcorr_.data();
   const bool monaghan = monaghan_;
   const Vec3* vel = particles_.velocity.data();
   const float friction = scene_.wall_friction;
@@ -758,15 +913,20 @@ void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
   const float alpha_c_l =
       friction * scene_.fluid.artificial_viscosity * float(sound_speed_) * 0.5f * h;
   const float eps2 = 0.01f * 0.25f * h2;
+  // K C_f / rho0: the wall delta is |sum_b psi_b / rho0 grad W_ib| (psi_b = rho0 V_b).
+  [[maybe_unused]] const float drag =
+      float(drag_norm_) * scene_.wall_drag / scene_.fluid.rest_density;
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 256) if (n > 4096)
   for (long i = 0; i < n; ++i) {
     const Vec3 xi{px[i], py[i], pz[i]};
     uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
     const int runs = bgrid_.runs(xi, rb, re);
+    [[maybe_unused]] Vec3 wall_gradient{};  // sum_b psi_b (-dW/dr) x_ib / r: -rho0 grad c_wall
     // Akinci's pressure term, psi_b p_i / rho_i^2. (Mirroring p_b = p_i into the symmetric form
     // would double it; measured on the hydrostatic tank, that stiffer wall kept the fluid
     // jittering at 0.2 m/s where the single term settles to 0.03 m/s.)
-    const float qi = p[i] / (rho[i] * rho[i]);
+    float qi = p[i] / (rho[i] * rho[i]);
+    if constexpr (Correction) qi *= gc[i];
     const Vec3 vi = vel[i];
     const float inv_rho2 = 1.0f / (rho[i] * rho[i]);
     Vec3 a{};
@@ -783,6 +943,12 @@ void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
           a += d * (psi[b] * qi * c3 * hr * hr / rr);
         else
           a += d * (psi[b] * qi * dw / rr);
+        if constexpr (Drag) {
+          if constexpr (kIsMuller<K>)
+            wall_gradient += d * (psi[b] * c3 * hr * hr / rr);
+          else
+            wall_gradient += d * (psi[b] * dw / rr);
+        }
         if (friction == 0.0f) continue;
         if (monaghan) {
           // Monaghan's Pi against a boundary at rest (v_b = 0), density mirrored.
@@ -797,11 +963,23 @@ void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
           a -= vi * (mu * psi[b] * inv_rho2 * c3 * hr);
         }
       }
+    if constexpr (Drag) {
+      // tau_w / (rho delta-weighted): a_i = -K C_f |u_t| u_t delta_i, delta_i = |wall_gradient|
+      // / rho0, u_t = v_i without its part along the wall normal wall_gradient / |...|.
+      const float g2 = length2(wall_gradient);
+      if (g2 > 0.0f) {
+        const float g = std::sqrt(g2);
+        const Vec3 normal = wall_gradient * (1.0f / g);
+        const Vec3 ut = vi - normal * dot(vi, normal);
+        a -= ut * (drag * length(ut) * g);
+      }
+    }
     acc[i] += a;
   }
   const double sec = seconds_since(t0);
   times_.forces += sec;
   count(Model::BoundaryParticles, sec, n);
+  if constexpr (Drag) count(Model::WallDrag, sec, n);
 }
 
 namespace {
@@ -1123,6 +1301,7 @@ void Simulation::evaluate() {
     dfsph_non_pressure_forces();
     return;
   }
+  if (gradient_correction_) compute_gradient_correction();
   compute_pressure();
   compute_forces();
   accelerations_current_ = 1.0;
@@ -1222,7 +1401,7 @@ std::size_t Simulation::memory_bytes() const {
   b += p.scratch_bytes();  // permute()'s
   b += p.field_bytes();    // registered fields (double precision's low parts, DFSPH's kappa)
   b += bytes(xyz_);
-  b += lists_.memory_bytes() + bytes(q_);
+  b += lists_.memory_bytes() + bytes(q_) + bytes(gcorr_);
   b += bytes(bx_) + bytes(bpsi_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
   return b + grid_.memory_bytes() + dfsph_memory_bytes();
 }

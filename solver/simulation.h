@@ -76,6 +76,8 @@ enum class Model : int {
   MullerKernels,  // poly6 density, spiky gradient (FluidDef::kernel, counted by the density pass)
   CubicSplineKernel,  // Monaghan & Lattanzio 1985
   WendlandKernel,     // Wendland 1995 C2
+  GradientCorrection,  // fluid.gradient_correction = "scalar" (Bonet & Lok 1999's trace)
+  WallDrag,            // walls.drag_coefficient > 0: Chezy wall shear (SceneDef::wall_drag)
   kCount
 };
 const char* model_name(Model m);
@@ -215,13 +217,19 @@ class Simulation {
   template <class K>
   void compute_density(const K& kernel);
   void add_boundary_density();
-  template <class K>
+  template <class K, bool Correction>  // Correction: also kappa_i's wall part, into gcorr_
   void add_boundary_density(const K& kernel);
+  // fluid.gradient_correction = "scalar": gcorr_ = 1 / max(kappa_i, kMinGradientCorrection)
+  // from the current densities (after the boundary's), before compute_pressure().
+  void compute_gradient_correction();
+  template <class K>
+  void compute_gradient_correction(const K& kernel);
   void compute_pressure();
   template <class K, bool Symmetric, bool Monaghan, bool Tension>
   void compute_accelerations(const K& kernel);
   void add_boundary_forces();
-  template <class K>
+  // Drag: also SceneDef::wall_drag's wall shear stress; Correction: p_i times gcorr_.
+  template <class K, bool Drag, bool Correction>
   void add_boundary_forces(const K& kernel);
   void compute_forces();  // every acceleration from the current pressures (the variant's loop)
   // DFSPH (solver/dfsph.cpp).
@@ -287,7 +295,17 @@ class Simulation {
   // State beyond the particles, in doubles so checkpoints carry it (scalar_slots): leap-frog's
   // "acceleration holds a(x, v) of this state" (0 or 1), the emitters' discs and particles so far.
   double accelerations_current_ = 0;
-  std::vector<float> q_;  // p / rho^2 (symmetric pressure force)
+  std::vector<float> q_;  // p / rho^2 (symmetric pressure force), times gcorr_ if declared
+  // fluid.gradient_correction = "scalar": 1 / kappa_i per particle (see FluidDef), recomputed
+  // every step from the positions, so neither reordered nor checkpointed.
+  bool gradient_correction_ = false;
+  // SceneDef::wall_drag: 1 / (sum over a flat wall's fluid layers of V / s^2 |sum_b V_b dW/dy|),
+  // so that the smoothed wall delta integrates to 1 across the fluid side (sample_boundary()).
+  double drag_norm_ = 0;
+  std::vector<float> gcorr_;
+  // kappa_i's floor: a particle missing a fifth of its neighbourhood or more (the free surface)
+  // gets at most 1.25 times its pressure, not the 2 of half a neighbourhood.
+  static constexpr float kMinGradientCorrection = 0.8f;
   // Boundary particles, in their grid's cell order.
   std::vector<Vec3> bx_;
   std::vector<float> bpsi_;

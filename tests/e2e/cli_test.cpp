@@ -68,6 +68,15 @@ TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
                       " --set particles.precision=double --set fluid.pressure_solver=dfsph"
                       " --set walls.particles=true"),
                   {"particles.precision", "dfsph", "float"}, out);
+  // The seed's pressure force is the average form, which the correction does not apply to.
+  expect_rejected(run(kSph + " run " + seed() + o + " --set fluid.gradient_correction=scalar"),
+                  {"fluid.gradient_correction = \"scalar\"", "fluid.pressure_force = \"symmetric\"",
+                   "now \"average\""}, out);
+  // The wall drag acts through boundary particles, which the seed's walls do not have.
+  expect_rejected(run(kSph + " run " + seed() + o + " --set walls.drag_coefficient=0.004"),
+                  {"walls.drag_coefficient = 0.004", "walls.particles = true"}, out);
+  expect_rejected(run(kSph + " run " + seed() + o + " --set walls.drag_coefficient=2"),
+                  {"walls.drag_coefficient", "out of range"}, out);
   // A conflict between the case and a --set names both.
   expect_rejected(run(kSph + " run " + (kSource / "cases/dam_break_dfsph.json").string() + o +
                       " --set walls.particles=false"),

@@ -49,7 +49,8 @@ double minus_dwdr_ref(KernelKind k, double r, double h) {
 
 // The block that test::scatter_cloud turns into a random cloud of 343 particles, h = 3 spacings,
 // far from any wall, no gravity (as tests/solver/simulation_test.cpp's random cloud).
-SceneDef cloud_scene(const std::string& kernel, const std::string& force, const std::string& visc) {
+SceneDef cloud_scene(const std::string& kernel, const std::string& force, const std::string& visc,
+                     const std::string& correction = "none") {
   SceneDef s;
   s.domain = {{-100, -100, -100}, {100, 100, 100}};
   s.fluid.rest_density = 20.0f;
@@ -60,6 +61,7 @@ SceneDef cloud_scene(const std::string& kernel, const std::string& force, const 
   s.fluid.kernel = kernel;
   s.fluid.pressure_force = force;
   s.fluid.viscosity_model = visc;
+  s.fluid.gradient_correction = correction;
   s.particles.spacing = 0.2f;
   s.particles.radius = 0.1f;
   s.particles.support_radius = 0.6f;
@@ -75,15 +77,20 @@ SceneDef cloud_scene(const std::string& kernel, const std::string& force, const 
 // So each particle's density is within ~1e-6 of the reference, and each acceleration within
 // ~1e-6 of the sum of its terms' magnitudes; 2e-5 leaves a margin of 20 while a wrong constant,
 // a dropped term or a kernel's value in place of its gradient misses by far more than 1e-2.
+// fluid.gradient_correction = "scalar" is checked the same way: the reference scales each p_i by
+// 1 / max(kappa_i, 0.8), kappa_i = (1/3) sum_j m / rho_j (-dW/dr) r (the cloud has no walls); the
+// cloud's outer particles lack neighbours, so the floor is exercised too.
 TEST(KernelChoice, PassesMatchAPairSumForEveryKernelAndForceModel) {
   struct Variant {
     const char* force;
     const char* visc;
+    const char* correction = "none";
   };
   for (const char* kernel : kKernels)
     for (const Variant v : {Variant{"average", "muller"}, Variant{"symmetric", "muller"},
-                            Variant{"average", "monaghan"}}) {
-      const SceneDef sc = cloud_scene(kernel, v.force, v.visc);
+                            Variant{"average", "monaghan"},
+                            Variant{"symmetric", "muller", "scalar"}}) {
+      const SceneDef sc = cloud_scene(kernel, v.force, v.visc, v.correction);
       Simulation sim(sc, 1);
       test::scatter_cloud(sim.particles(), 11);
       sim.evaluate();
@@ -96,6 +103,23 @@ TEST(KernelChoice, PassesMatchAPairSumForEveryKernelAndForceModel) {
                    visc_c = 45 / (3.14159265358979323846 * std::pow(h, 6));
       const bool symmetric = std::string(v.force) == "symmetric";
       const bool monaghan = std::string(v.visc) == "monaghan";
+      const bool corrected = std::string(v.correction) == "scalar";
+      std::vector<double> gc(p.size(), 1.0);  // 1 / max(kappa_i, 0.8)
+      int floored = 0;
+      for (std::size_t i = 0; i < p.size() && corrected; ++i) {
+        double kappa = 0;
+        for (std::size_t j = 0; j < p.size(); ++j) {
+          const double r = length(p.position[i] - p.position[j]);
+          if (j != i && r < h) kappa += m / p.density[j] * minus_dwdr_ref(kind, r, h) * r / 3;
+        }
+        floored += kappa < 0.8;
+        gc[i] = 1 / std::max(kappa, 0.8);
+      }
+      if (corrected) {
+        std::printf("%s: %d of %zu particles at the floor of kappa\n", kernel, floored, p.size());
+        EXPECT_GT(floored, 0);
+        EXPECT_LT(floored, int(p.size()));
+      }
       double worst_rho = 0, worst_a = 0;
       for (std::size_t i = 0; i < p.size(); ++i) {
         double rho = 0, a[3] = {0, 0, 0}, scale = 0;
@@ -107,7 +131,7 @@ TEST(KernelChoice, PassesMatchAPairSumForEveryKernelAndForceModel) {
           if (j == i || r >= h) continue;
           const double ri = p.density[i], rj = p.density[j], pi = p.pressure[i], pj = p.pressure[j];
           const double g = minus_dwdr_ref(kind, r, h) / r;  // grad W = -g x_ij
-          double f = symmetric ? m * (pi / (ri * ri) + pj / (rj * rj)) * g
+          double f = symmetric ? m * (gc[i] * pi / (ri * ri) + gc[j] * pj / (rj * rj)) * g
                                : m * (pi + pj) / (2 * ri * rj) * g;
           const Vec3 vij = p.velocity[i] - p.velocity[j];
           double fv = 0;
@@ -127,8 +151,8 @@ TEST(KernelChoice, PassesMatchAPairSumForEveryKernelAndForceModel) {
         for (int k = 0; k < 3; ++k)
           worst_a = std::max(worst_a, std::abs(p.acceleration[i][k] - a[k]) / scale);
       }
-      EXPECT_LT(worst_rho, 2e-5) << kernel << " " << v.force << " " << v.visc;
-      EXPECT_LT(worst_a, 2e-5) << kernel << " " << v.force << " " << v.visc;
+      EXPECT_LT(worst_rho, 2e-5) << kernel << " " << v.force << " " << v.visc << " " << v.correction;
+      EXPECT_LT(worst_a, 2e-5) << kernel << " " << v.force << " " << v.visc << " " << v.correction;
     }
 }
 

@@ -32,7 +32,8 @@ TEST(Models, SeedSceneRunsNoOptionalModel) {
   for (Model x : {Model::TaitPressure, Model::SymmetricPressureForce, Model::MonaghanViscosity,
                   Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard,
                   Model::Emitters, Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH,
-                  Model::CubicSplineKernel, Model::WendlandKernel, Model::DoublePrecision}) {
+                  Model::CubicSplineKernel, Model::WendlandKernel, Model::DoublePrecision,
+                  Model::GradientCorrection}) {
     EXPECT_EQ(m.count(x), 0) << sph::model_name(x);
     EXPECT_EQ(m.time(x), 0.0) << sph::model_name(x);
   }
@@ -44,6 +45,7 @@ TEST(Models, DeclaredModelsRunInsteadOfTheSeeds) {
   sph::SceneDef sc = tank(0.05f, 0.05f, 0.005f);
   sc.fluid.equation_of_state = "tait";
   sc.fluid.pressure_force = "symmetric";
+  sc.fluid.gradient_correction = "scalar";
   sc.fluid.viscosity_model = "monaghan";
   sc.surface_tension.enabled = true;
   sc.wall_particles = true;
@@ -54,7 +56,8 @@ TEST(Models, DeclaredModelsRunInsteadOfTheSeeds) {
   const sph::ModelStats& m = sim.model_stats();
   for (Model x :
        {Model::TaitPressure, Model::SymmetricPressureForce, Model::MonaghanViscosity,
-        Model::SurfaceTension, Model::BoundaryParticles, Model::AdaptiveStep, Model::LeapFrog})
+        Model::SurfaceTension, Model::BoundaryParticles, Model::AdaptiveStep, Model::LeapFrog,
+        Model::GradientCorrection})
     EXPECT_GT(m.count(x), 0) << sph::model_name(x);
   for (Model x : {Model::MullerPressure, Model::AveragePressureForce, Model::MullerViscosity,
                   Model::WallDensity, Model::FixedStep, Model::Trapezoid})
@@ -118,16 +121,19 @@ sph::SceneDef hydrostatic_tank(float spacing) {
   return sc;
 }
 
-sph::test::Probes settled_probes(float spacing, double settle, int samples) {
-  sph::Simulation sim(hydrostatic_tank(spacing), 2);
+sph::test::Probes settled_probes(float spacing, double settle, int samples,
+                                 const char* gradient_correction = "none") {
+  sph::SceneDef sc = hydrostatic_tank(spacing);
+  sc.fluid.gradient_correction = gradient_correction;
+  sph::Simulation sim(sc, 2);
   run_to(sim, settle, 1e-3);
   const sph::test::Probes q = sph::test::probe(sim, samples, 0.02);
   const Hydrostatics& r = q.fit;
   std::printf(
-      "s = %g m, t = %g .. %.2f s: floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), "
+      "%s, s = %g m, t = %g .. %.2f s: floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), "
       "gradient %.4f rho0 g, kappa %.4f, kappa x floor %+.2f%%, kappa x gradient %.4f rho0 g, "
       "fit RMS %.2f Pa, max density error %.3f%%, max speed %.4f m/s, %lld steps\n",
-      spacing, settle, sim.time(), r.floor_pressure, r.expected,
+      gradient_correction, spacing, settle, sim.time(), r.floor_pressure, r.expected,
       100 * (r.floor_pressure / r.expected - 1), r.gradient / 9810, q.kappa,
       100 * (q.kappa * r.floor_pressure / r.expected - 1), q.kappa * r.gradient / 9810, q.fit_rms,
       100 * r.max_density_error, r.max_speed, (long long)sim.steps());
@@ -163,6 +169,67 @@ TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
   EXPECT_LT(r.max_speed, 0.25);
 }
 
+// The same tank with fluid.gradient_correction = "scalar": the pressure the momentum equation
+// acts with is the equation of state's times 1 / kappa_i, so the equation-of-state pressure
+// itself comes out hydrostatic: the 3% on the raw floor pressure. Measured (Release,
+// 2 threads) over the windows 1-1.5, 1.5-2 (this test's), 2-2.5 and 3-3.5 s: floor -0.21%,
+// -0.10%, +0.11%, +0.04%; gradient 0.996-1.005 rho0 g; fit RMS 1.2-2.2 Pa; max density error
+// 0.85%, 1.14%, 0.92%, 0.90% (uncorrected 0.92% in its window: a single particle's figure that
+// moves with rounding, 0.70% in an earlier build of the same formula); max speed 0.039-0.049 m/s
+// (uncorrected 0.21). Bounds: the 3% (over ten times the spread), the uncorrected
+// test's 1.5% and 0.25 m/s.
+TEST(Models, GradientCorrectionMakesTheTanksPressureHydrostatic) {
+  const sph::test::Probes q = settled_probes(0.01f, 1.5, 26, "scalar");
+  const Hydrostatics& r = q.fit;
+  EXPECT_NEAR(r.floor_pressure / r.expected, 1.0, 0.03);
+  EXPECT_NEAR(r.gradient / (1000 * 9.81), 1.0, 0.03);
+  EXPECT_LT(r.max_density_error, 0.015);
+  EXPECT_LT(r.max_speed, 0.25);
+}
+
+// walls.drag_coefficient: a slab of fluid, 8 layers deep, sliding at U along x over the floor,
+// away from the side walls, without gravity or viscosity. The wall shear law's total force on it
+// is rho0 C_f U^2 times the floor area it covers (its columns times s^2), against the motion,
+// for every kernel; without drag there is none. The force has no other cause along x: the
+// pressure terms of a uniform flow are symmetric in x, and Mueller's viscosity of a uniform
+// velocity is zero. Measured: the ratio is 1 to 1e-4 (the normalisation is exact for this
+// lattice; what is left is float rounding), |F_z| < 1e-6 |F_x|.
+TEST(Models, WallDragIsTheShearLawsForceOverAFlatFloor) {
+  for (const char* kernel : {"muller", "cubic_spline", "wendland"})
+    for (float cf : {0.0f, 0.004f}) {
+      const float s = 0.01f, U = 2.0f;
+      sph::SceneDef sc = tank(1.0f, 0.08f, s);
+      sc.particles.blocks = {{{0.3f, 0, 0.3f}, {0.7f, 0.08f, 0.7f}}};
+      sc.particles.initial_velocity = {U, 0, 0};
+      sc.gravity = {0, 0, 0};
+      sc.fluid.viscosity = 0;
+      sc.fluid.equation_of_state = "tait";
+      sc.fluid.pressure_force = "symmetric";
+      sc.fluid.kernel = kernel;
+      sc.wall_particles = true;
+      sc.wall_drag = cf;
+      sph::Simulation sim(sc, 1);
+      sim.evaluate();
+      const sph::Particles& p = sim.particles();
+      double fx = 0, fz = 0;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        fx += double(sim.scene().fluid.particle_mass) * p.acceleration[i].x,
+            fz += double(sim.scene().fluid.particle_mass) * p.acceleration[i].z;
+      const double area = 40 * 40 * double(s) * s;
+      const double expected = -1000.0 * cf * U * U * area;
+      std::printf("%s, C_f %g: F_x %.6g N, expected %.6g N, F_z %.3g N\n", kernel, cf, fx,
+                  expected, fz);
+      if (cf == 0.0f) {
+        EXPECT_EQ(sim.model_stats().count(Model::WallDrag), 0);
+        EXPECT_LT(std::abs(fx), 1e-6);  // rounding: measured 6e-9 to 8e-9 N
+      } else {
+        EXPECT_GT(sim.model_stats().count(Model::WallDrag), 0);
+        EXPECT_NEAR(fx / expected, 1.0, 0.01) << kernel;
+        EXPECT_LT(std::abs(fz), 1e-4 * std::abs(fx)) << kernel;
+      }
+    }
+}
+
 // The finer tank for the README (20 particles per height, minutes): run with
 // --gtest_also_run_disabled_tests --gtest_filter='*FineHydrostaticTank'.
 // Measured: floor +7.9%, gradient 1.078 rho0 g, kappa 0.9219, kappa x floor -0.5%, kappa x
@@ -171,6 +238,15 @@ TEST(Models, DISABLED_FineHydrostaticTank) {
   const sph::test::Probes q = settled_probes(0.005f, 1.5, 26);
   EXPECT_NEAR(q.kappa * q.fit.floor_pressure / q.fit.expected, 1.0, 0.03);
   EXPECT_NEAR(q.kappa * q.fit.gradient / (1000 * 9.81), 1.0, 0.03);
+}
+// With the gradient correction (Release): floor +0.04%, gradient 0.9994 rho0 g, fit RMS 0.55 Pa,
+// max density error 1.70% (2.3% without), max speed 0.035 m/s, 14,066 steps, 68 s on 2 threads.
+// The density bound is the measured figure's, not the 1%, which single particles miss.
+TEST(Models, DISABLED_FineHydrostaticTankWithGradientCorrection) {
+  const sph::test::Probes q = settled_probes(0.005f, 1.5, 26, "scalar");
+  EXPECT_NEAR(q.fit.floor_pressure / q.fit.expected, 1.0, 0.03);
+  EXPECT_NEAR(q.fit.gradient / (1000 * 9.81), 1.0, 0.03);
+  EXPECT_LT(q.fit.max_density_error, 0.02);
 }
 
 // The seed's trapezoid update grows an oscillation's energy by (1 + w^2 dt^2 / 2) per step;
