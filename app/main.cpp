@@ -149,31 +149,80 @@ int cmd_run(const std::string& case_file, const std::string& out,
   return kOk;
 }
 
+// "16" or "12,16,24": integers 2..1000; anything else is a CaseError naming the value.
+std::vector<int> resolution_list(const std::string& text) {
+  std::vector<int> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    const std::string item = text.substr(start, comma == std::string::npos ? comma : comma - start);
+    std::size_t used = 0;
+    int r = 0;
+    try {
+      r = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || r < 2 || r > 1000)
+      throw sph::io::CaseError("--resolution " + text + ": \"" + item +
+                               "\" is not a resolution; give whole numbers of particles across "
+                               "the column width a, 2 to 1000, e.g. 16 or 12,16,24");
+    out.push_back(r);
+    if (comma == std::string::npos) return out;
+    start = comma + 1;
+  }
+}
+
 // Exit status 4 when the plot could not be made: the CSV and the printed errors are complete,
-// but a script that asked for validation.png must notice it is missing.
-int cmd_validate(int resolution, const std::string& out, const std::vector<std::string>& sets,
-                 int threads, bool quiet, bool force) {
-  sph::io::DamBreakSettings st;
-  st.resolution = resolution;
-  st.overrides = sets;
-  const sph::io::Case c = sph::io::dam_break_validation_case(st);
-  check_memory(c.scene);
-  check_not_another_case(out, c, force);
+// but a script that asked for validation.png must notice it is missing. Several resolutions: a
+// study (io/validate.h's ResolutionStudy), each run in OUT/R<R>; every case and folder is
+// checked before the first run starts.
+int cmd_validate(const std::vector<int>& resolutions, const std::string& out,
+                 const std::vector<std::string>& sets, int threads, bool quiet, bool force) {
+  for (std::size_t k = 1; k < resolutions.size(); ++k)
+    if (resolutions[k] <= resolutions[k - 1])
+      throw sph::io::CaseError("--resolution " + std::to_string(resolutions[k - 1]) + "," +
+                               std::to_string(resolutions[k]) +
+                               ": a study's resolutions must be distinct and ascending, e.g. "
+                               "--resolution 12,16,24");
+  const bool study = resolutions.size() > 1;
+  std::vector<sph::io::DamBreakSettings> settings;
+  std::vector<std::string> folders;
+  for (int r : resolutions) {
+    sph::io::DamBreakSettings st;
+    st.resolution = r;
+    st.overrides = sets;
+    const sph::io::Case c = sph::io::dam_break_validation_case(st);
+    check_memory(c.scene);
+    folders.push_back(study ? (fs::path(out) / ("R" + std::to_string(r))).string() : out);
+    check_not_another_case(folders.back(), c, force);
+    settings.push_back(st);
+  }
   prepare_output_folder(out);
-  const sph::io::RunOptions o = run_options(out, threads, quiet);
-  sph::io::DamBreakValidation v;
-  try {
-    v = sph::io::validate_dam_break(st, o);
-  } catch (const sph::UnstableError& e) {
-    return unstable(e, out);
+  std::vector<sph::io::StudyRun> runs;
+  bool plotted = true;
+  for (std::size_t k = 0; k < settings.size(); ++k) {
+    prepare_output_folder(folders[k]);
+    const sph::io::RunOptions o = run_options(folders[k], threads, quiet);
+    sph::io::DamBreakValidation v;
+    try {
+      v = sph::io::validate_dam_break(settings[k], o);
+    } catch (const sph::UnstableError& e) {
+      return unstable(e, folders[k]);
+    }
+    std::cout << sph::io::validation_summary(v, folders[k]);
+    if (!v.plotted) std::cerr << "error: " << v.plot_message << "\n";
+    if (v.plotted && !quiet) std::cout << v.plot_message << "\n";
+    plotted = plotted && v.plotted;
+    runs.push_back({folders[k], std::move(v)});
   }
-  std::cout << sph::io::validation_summary(v, out);
-  if (!v.plotted) {
-    std::cerr << "error: " << v.plot_message << "\n";
-    return kIoError;
+  if (study) {
+    const sph::io::ResolutionStudy s = sph::io::finish_resolution_study(std::move(runs), out);
+    std::cout << sph::io::convergence_summary(s, out);
+    if (!s.plotted) std::cerr << "error: " << s.plot_message << "\n";
+    plotted = plotted && s.plotted;
   }
-  if (!quiet) std::cout << v.plot_message << "\n";
-  return kOk;
+  return plotted ? kOk : kIoError;
 }
 
 int cmd_surface(const std::string& out, const std::vector<std::string>& sets, int threads,
@@ -318,8 +367,8 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
               << s.fluid.density_tolerance << " and a divergence error of "
               << s.fluid.divergence_tolerance << ", at most " << s.fluid.max_iterations
               << " times; its own update (v += dt a, x += dt v): time.integrator, "
-                 "fluid.equation_of_state, stiffness, sound_speed, pressure_force and "
-                 "clamp_negative_pressure are not used\n";
+                 "fluid.equation_of_state, stiffness, sound_speed, pressure_force, "
+                 "gradient_correction and clamp_negative_pressure are not used\n";
   const double dt = s.time.dt;
   struct L {
     const char* name;
@@ -418,15 +467,19 @@ int main(int argc, char** argv) {
   check->add_option("out", folder, "output folder holding surface.pvd")->required();
 
   std::string experiment;
-  int resolution = 16;
+  std::string resolution_text = "16";
   std::string validate_out = "validation";
   CLI::App* validate = app.add_subcommand(
       "validate", "run a measured experiment, write its curves (CSV, PNG) and the errors");
   validate->add_option("experiment", experiment, "dam-break: Martin & Moyce (1952)")
       ->required()
       ->check(CLI::IsMember({"dam-break"}));
-  validate->add_option("--resolution", resolution, "particles across the column width a")
-      ->check(CLI::Range(2, 1000))
+  // One argument, "12,16,24", parsed by resolution_list(): a following positional is never taken
+  // for a resolution.
+  validate
+      ->add_option("--resolution", resolution_text,
+                   "particles across the column width a (2-1000); R1,R2,... (ascending): a "
+                   "resolution study, each run in OUT/R<R>, and OUT/convergence.csv, .png")
       ->capture_default_str();
   validate->add_option("-o,--out", validate_out, "output folder (created if missing)")
       ->capture_default_str();
@@ -477,7 +530,9 @@ int main(int argc, char** argv) {
     if (*info) return cmd_info(case_file, sets, threads);
     if (*surface) return cmd_surface(folder, sets, threads, quiet);
     if (*check) return cmd_check(folder);
-    if (*validate) return cmd_validate(resolution, validate_out, sets, threads, quiet, force);
+    if (*validate)
+      return cmd_validate(resolution_list(resolution_text), validate_out, sets, threads, quiet,
+                          force);
     if (*tradeoff) return cmd_tradeoff(case_file, varies, sets, bench_out, bench_threads, quiet);
     if (*sweep) return cmd_sweep(case_file, varies, sets, sweep_out);
   } catch (const sph::io::CaseError& e) {

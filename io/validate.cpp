@@ -111,26 +111,49 @@ ColumnGauge column_gauge(const SceneDef& s) {
 
 namespace {
 
-std::string plot_script(const DamBreakValidation& v) {
-  auto list = [](const std::vector<double>& x) {
-    std::string s = "[";
-    for (std::size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + sig(x[i], 6);
-    return s + "]";
-  };
+// Python's list of x, 6 significant digits each.
+std::string python_list(const std::vector<double>& x) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < x.size(); ++i) s += (i ? ", " : "") + sig(x[i], 6);
+  return s + "]";
+}
+
+// The plot scripts' experiment: exp_T, exp_Z (Table 2) and exp_tau, exp_H (Table 6).
+std::string python_experiment() {
   const Curve &zs = martin_moyce_surge(), &hs = martin_moyce_height();
+  return "exp_T = " + python_list(zs.x) + "\nexp_Z = " + python_list(zs.y) +
+         "\nexp_tau = " + python_list(hs.x) + "\nexp_H = " + python_list(hs.y) + "\n";
+}
+
+// A run's Z(T) and H(tau) (the samples where H was measured).
+Curve front_curve(const DamBreakValidation& v) {
+  Curve c;
+  for (const DamBreakSample& s : v.samples) c.x.push_back(s.T), c.y.push_back(s.Z);
+  return c;
+}
+Curve height_curve(const DamBreakValidation& v) {
+  Curve c;
+  for (const DamBreakSample& s : v.samples)
+    if (std::isfinite(s.H)) c.x.push_back(s.tau), c.y.push_back(s.H);
+  return c;
+}
+
+std::string plot_script(const DamBreakValidation& v) {
   std::ostringstream s;
   s << R"PY(# Plots validation.csv (written by sph validate dam-break) against Martin & Moyce (1952):
 #   python3 plot_validation.py      -> validation.png next to this script
 )PY" << kPlotPreamble
-    << R"PY(# Martin & Moyce (1952), n^2 = 2, a = 2.25 in: Table 2 (Z against T) and Table 6 (H against tau)
-exp_T = )PY"
-    << list(zs.x) << "\nexp_Z = " << list(zs.y) << "\nexp_tau = " << list(hs.x)
-    << "\nexp_H = " << list(hs.y) << "\nlabel = \"SPH, " << v.particles << " particles, a/"
+    << "# Martin & Moyce (1952), n^2 = 2, a = 2.25 in: Table 2 (Z against T) and Table 6 (H "
+       "against tau)\n"
+    << python_experiment() << "label = \"SPH, " << v.particles << " particles, a/"
     << sig(v.a / v.spacing, 4) << "\"\n"
     << "front_note = \"RMS error, T <= 3: " << sig(v.front.rms, 3) << " ("
     << sig(100 * v.front.rms_relative, 3) << "%)\"\n"
     << "height_note = \"RMS error, tau <= 3: " << sig(v.height.rms, 3) << " ("
     << sig(100 * v.height.rms_relative, 3) << "%)\"\n"
+    << "delay = " << sig(v.front_delayed.delay, 4) << "\ndelay_note = \"same, started dT = "
+    << sig(v.front_delayed.delay, 3) << " later (the gate's lift): "
+    << sig(100 * v.front_delayed.error.rms_relative, 3) << "%\"\n"
     << R"PY(T, Z, tau, H = [], [], [], []
 with open(os.path.join(here, "validation.csv")) as f:
     for row in csv.DictReader(f):
@@ -138,6 +161,9 @@ with open(os.path.join(here, "validation.csv")) as f:
         tau.append(float(row["tau"])); H.append(float(row["H"]))
 fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
 left.plot(T, Z, "-", color="tab:blue", label=label)
+if delay > 0:
+    left.plot([0] + [t + delay for t in T], [Z[0]] + Z, "--", color="tab:blue", lw=0.9,
+              label=delay_note)
 left.plot(exp_T, exp_Z, "o", mfc="none", color="k", label="Martin & Moyce (1952)")
 left.set_xlim(0, max(T) * 1.02)
 left.set_ylim(0.8, max(max(Z), max(z for t, z in zip(exp_T, exp_Z) if t <= max(T))) * 1.05)
@@ -344,6 +370,26 @@ CurveError compare(const Curve& simulated, const Curve& experiment, double x_max
   return e;
 }
 
+DelayFit fit_release_delay(const Curve& sim, const Curve& experiment, double x_max, double d_max,
+                           double step) {
+  DelayFit best;
+  best.error = compare(sim, experiment, x_max);
+  if (sim.x.empty() || !(step > 0)) return best;
+  const int steps = int(std::floor(d_max / step + 1e-9));
+  for (int k = 1; k <= steps; ++k) {
+    const double d = k * step;
+    Curve shifted;
+    shifted.x.reserve(sim.x.size() + 1), shifted.y.reserve(sim.y.size() + 1);
+    shifted.x.push_back(0.0), shifted.y.push_back(sim.y.front());  // at rest until released
+    for (std::size_t i = 0; i < sim.x.size(); ++i)
+      if (sim.x[i] + d > 0.0) shifted.x.push_back(sim.x[i] + d), shifted.y.push_back(sim.y[i]);
+    const CurveError e = compare(shifted, experiment, x_max);
+    if (e.missing == best.error.missing && e.rms_relative < best.error.rms_relative)
+      best = {d, e};
+  }
+  return best;
+}
+
 Case dam_break_validation_case(const DamBreakSettings& st) {
   const int r = st.resolution;
   if (r < 2 || r > 1000)
@@ -411,6 +457,11 @@ std::string validation_summary(const DamBreakValidation& v, const fs::path& out)
   };
   line("surge front Z(T)", "T", v.front, true);
   line("residual height H(tau)", "tau", v.height, false);
+  const DelayFit& d = v.front_delayed;
+  o << "surge front with the experiment's release delay fitted: dT = " << d.delay << " ("
+    << 1000 * d.delay / std::sqrt(2 * v.g / v.a) << " ms), RMS error " << d.error.rms << " = "
+    << 100 * d.error.rms_relative << "%, max relative error " << 100 * d.error.max_relative
+    << "% at T = " << d.error.max_relative_at << "\n";
   o << "wrote " << (out / "validation.csv").string();
   if (v.plotted) o << ", " << (out / "validation.png").string();
   o << "\n";
@@ -444,13 +495,10 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptio
   };
   v.run = run_case(c, o);
 
-  Curve z, h;
-  for (const DamBreakSample& s : v.samples) {
-    z.x.push_back(s.T), z.y.push_back(s.Z);
-    if (std::isfinite(s.H)) h.x.push_back(s.tau), h.y.push_back(s.H);
-  }
+  const Curve z = front_curve(v), h = height_curve(v);
   v.front = compare(z, martin_moyce_surge(), 3.0);
   v.height = compare(h, martin_moyce_height(), 3.0);
+  v.front_delayed = fit_release_delay(z, martin_moyce_surge(), 3.0);
 
   write_file_atomic(options.out / "validation.csv", validation_csv(v.samples));
   write_file_atomic(options.out / "plot_validation.py", plot_script(v));
@@ -460,6 +508,158 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptio
   std::ofstream log(options.out / "log.txt", std::ios::app);
   log << validation_summary(v, options.out) << v.plot_message << "\n";
   return v;
+}
+
+namespace {
+std::string convergence_plot_script(const ResolutionStudy& st) {
+  std::ostringstream s;
+  s << "# Plots the validation.csv of each resolution (written by sph validate dam-break\n"
+       "# --resolution R1,R2,...) against Martin & Moyce (1952):\n"
+       "#   python3 plot_convergence.py      -> convergence.png next to this script\n"
+    << kPlotPreamble << python_experiment() << "runs = [";
+  for (const StudyRun& r : st.runs)
+    s << "(\"" << r.folder.filename().string() << "\", \"a/" << sig(r.v.a / r.v.spacing, 4) << ", "
+      << r.v.particles << " particles: front " << sig(100 * r.v.front.rms_relative, 3)
+      << "%, height " << sig(100 * r.v.height.rms_relative, 3) << "%\"), ";
+  s << "]\n"
+    << R"PY(fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.8))
+for k, (folder, label) in enumerate(runs):
+    T, Z, tau, H = [], [], [], []
+    with open(os.path.join(here, folder, "validation.csv")) as f:
+        for row in csv.DictReader(f):
+            T.append(float(row["T"])); Z.append(float(row["Z"]))
+            tau.append(float(row["tau"])); H.append(float(row["H"]))
+    shade = plt.cm.viridis(0.15 + 0.7 * k / max(1, len(runs) - 1))
+    left.plot(T, Z, "-", color=shade, label=label)
+    right.plot(tau, H, "-", color=shade, label=label)
+left.plot(exp_T, exp_Z, "o", mfc="none", color="k", label="Martin & Moyce (1952)")
+right.plot(exp_tau, exp_H, "s", mfc="none", color="k", label="Martin & Moyce (1952)")
+left.set_xlim(0, 3.3); left.set_ylim(0.8, 5)
+right.set_xlim(0, 3.3); right.set_ylim(0, 1.05)
+left.set_xlabel("T = t sqrt(2g/a)"); left.set_ylabel("Z = z/a (surge front)")
+right.set_xlabel("tau = t sqrt(g/a)"); right.set_ylabel("H = h/(2a) (height at the back wall)")
+left.set_title("surge front, by resolution", fontsize=10)
+right.set_title("residual column, by resolution", fontsize=10)
+left.legend(loc="upper left", fontsize=8); right.legend(loc="upper right", fontsize=8)
+fig.tight_layout()
+tmp = os.path.join(here, ".convergence.png.tmp")
+fig.savefig(tmp, dpi=110, format="png")
+os.replace(tmp, os.path.join(here, "convergence.png"))
+)PY";
+  return s.str();
+}
+}  // namespace
+
+double curve_change(const Curve& a, const Curve& b, double x_min, double x_max, int points) {
+  double sum2 = 0;
+  int n = 0;
+  for (int k = 0; k < points; ++k) {
+    const double x = x_min + (x_max - x_min) * k / std::max(1, points - 1);
+    const double d = interpolate(a, x) - interpolate(b, x);
+    if (std::isfinite(d)) sum2 += d * d, ++n;
+  }
+  return n ? std::sqrt(sum2 / n) : kNaN;
+}
+
+double observed_order(double r1, double r2, double r3, double d12, double d23) {
+  if (!(d12 > 0) || !(d23 > 0) || !(r1 < r2 && r2 < r3)) return kNaN;
+  const double ratio = d12 / d23;
+  auto f = [&](double p) {
+    return (std::pow(r1, -p) - std::pow(r2, -p)) / (std::pow(r2, -p) - std::pow(r3, -p));
+  };
+  // f rises from ln(r2/r1) / ln(r3/r2) at p -> 0 without bound: bisect on (0, 20].
+  double lo = 1e-6, hi = 20;
+  if (ratio <= f(lo) || ratio >= f(hi)) return kNaN;
+  for (int k = 0; k < 200; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (f(mid) < ratio ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+ResolutionStudy finish_resolution_study(std::vector<StudyRun> runs, const fs::path& out) {
+  ResolutionStudy st;
+  st.front_order = st.height_order = kNaN;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    runs[k].front_change = runs[k].height_change = kNaN;
+    if (k == 0) continue;
+    runs[k].front_change =
+        curve_change(front_curve(runs[k].v), front_curve(runs[k - 1].v), 0.3, 3.0);
+    runs[k].height_change =
+        curve_change(height_curve(runs[k].v), height_curve(runs[k - 1].v), 0.3, 3.0);
+  }
+  const std::size_t n = runs.size();
+  if (n >= 3) {
+    auto r = [&](std::size_t k) { return runs[k].v.a / runs[k].v.spacing; };
+    st.front_order = observed_order(r(n - 3), r(n - 2), r(n - 1), runs[n - 2].front_change,
+                                    runs[n - 1].front_change);
+    st.height_order = observed_order(r(n - 3), r(n - 2), r(n - 1), runs[n - 2].height_change,
+                                     runs[n - 1].height_change);
+  }
+  st.runs = std::move(runs);
+  write_file_atomic(out / "convergence.csv", convergence_csv(st));
+  write_file_atomic(out / "plot_convergence.py", convergence_plot_script(st));
+  st.plotted = run_plot_script(out / "plot_convergence.py", out / "convergence.png", st.plot_message);
+  std::ofstream log(out / "log.txt", std::ios::app);
+  log << convergence_summary(st, out) << st.plot_message << "\n";
+  return st;
+}
+
+std::string convergence_csv(const ResolutionStudy& st) {
+  std::ostringstream o;
+  o << "resolution,particles,spacing,front_rms,front_rms_relative,front_max_relative,"
+       "height_rms,height_rms_relative,release_delay,delayed_front_rms_relative,front_change,"
+       "height_change\n"
+    << std::setprecision(9);
+  auto field = [&](double x) {
+    if (std::isfinite(x)) o << x;
+  };
+  for (const StudyRun& r : st.runs) {
+    const DamBreakValidation& v = r.v;
+    o << std::lround(v.a / v.spacing) << "," << v.particles << "," << v.spacing << ",";
+    for (double x : {v.front.rms, v.front.rms_relative, v.front.max_relative, v.height.rms,
+                     v.height.rms_relative, v.front_delayed.delay,
+                     v.front_delayed.error.rms_relative, r.front_change}) {
+      field(x);
+      o << ",";
+    }
+    field(r.height_change);
+    o << "\n";
+  }
+  return o.str();
+}
+
+std::string convergence_summary(const ResolutionStudy& st, const fs::path& out) {
+  std::ostringstream o;
+  o << std::setprecision(4);
+  o << "resolution study, Martin & Moyce (1952) dam break (relative RMS errors; change = RMS "
+       "difference from the previous resolution's curve):\n";
+  for (const StudyRun& r : st.runs) {
+    const DamBreakValidation& v = r.v;
+    o << "  a/" << std::lround(v.a / v.spacing) << " (" << v.particles << " particles): front "
+      << 100 * v.front.rms_relative << "%, with the release delay fitted "
+      << 100 * v.front_delayed.error.rms_relative << "% (dT = " << v.front_delayed.delay
+      << "), height " << 100 * v.height.rms_relative << "%";
+    if (std::isfinite(r.front_change))
+      o << "; change: Z " << r.front_change << ", H " << r.height_change;
+    o << "\n";
+  }
+  auto order = [&](const char* what, double p) {
+    o << "  observed order of convergence of " << what << ": ";
+    if (std::isfinite(p))
+      o << "p = " << p << "\n";
+    else
+      o << "none (the last change is larger against the one before than any power R^-p, p > 0, "
+           "would leave it: slower than power-law convergence, or none)\n";
+  };
+  if (st.runs.size() >= 3) {
+    order("Z(T)", st.front_order);
+    order("H(tau)", st.height_order);
+  }
+  o << "wrote " << (out / "convergence.csv").string();
+  if (st.plotted) o << ", " << (out / "convergence.png").string();
+  o << "\n";
+  return o.str();
 }
 
 }  // namespace sph::io

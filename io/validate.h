@@ -106,6 +106,20 @@ struct CurveError {
 };
 CurveError compare(const Curve& simulated, const Curve& experiment, double x_max);
 
+// The experiment's release delay: Martin & Moyce's gate took a moment to lift, so their column
+// started later than a simulated one released at t = 0 (../shared/reference/README.md). The
+// delay d >= 0 (in the curve's x unit) that, applied to the simulation (y_sim(x - d), its first
+// value before x = d: the column still at rest), gives the lowest RMS relative error against
+// the experiment over 0 < x <= x_max, searched on 0, step, 2 step, ... up to d_max; and the
+// error with it. The error with the delay measures the front's speed and shape; the delay
+// itself is not a property of the solver.
+struct DelayFit {
+  double delay = 0;
+  CurveError error;
+};
+DelayFit fit_release_delay(const Curve& simulated, const Curve& experiment, double x_max,
+                           double d_max = 0.5, double step = 0.005);
+
 // One measurement of the run.
 struct DamBreakSample {
   double t = 0;           // s
@@ -136,6 +150,7 @@ struct DamBreakValidation {
   std::size_t particles = 0;
   std::vector<DamBreakSample> samples;
   CurveError front, height;  // Z over 0 < T <= 3, H over 0 < tau <= 3
+  DelayFit front_delayed;    // the front with the experiment's release delay fitted (in T)
   RunReport run;
   bool plotted = false;
   std::string plot_message;  // how the plot was made, or why it was not
@@ -165,5 +180,36 @@ std::string validation_csv(const std::vector<DamBreakSample>& samples);
 
 // What `sph validate` prints (and appends to OUT/log.txt): the run's parameters and the errors.
 std::string validation_summary(const DamBreakValidation& v, const std::filesystem::path& out);
+
+// A resolution study, `sph validate dam-break --resolution R1,R2,...` (ascending): one validation
+// per resolution, each in its own folder OUT/R<R>, and then how the curves move as R grows.
+//   change: the RMS difference of Z(T) over 0.3 <= T <= 3 (of H(tau) over 0.3 <= tau <= 3) from
+//           the previous resolution's run, on 55 evenly spaced points. It measures convergence
+//           without the experiment: it shrinks towards 0 when the solution converges.
+//   order:  for three or more resolutions, the observed order p of Z_R = Z_inf + C R^-p from the
+//           last two changes (Richardson): the p for which (R1^-p - R2^-p) / (R2^-p - R3^-p) is
+//           their ratio; NaN when no p > 0 gives it (the changes shrink more slowly than any
+//           power of R would make them, or grow).
+// OUT/convergence.csv has a row per resolution; OUT/convergence.png (by OUT/plot_convergence.py)
+// draws every resolution's curves against the experiment.
+struct StudyRun {
+  std::filesystem::path folder;  // OUT/R<R>
+  DamBreakValidation v;
+  double front_change = 0, height_change = 0;  // NaN for the first resolution
+};
+struct ResolutionStudy {
+  std::vector<StudyRun> runs;
+  double front_order = 0, height_order = 0;
+  bool plotted = false;
+  std::string plot_message;
+};
+double curve_change(const Curve& a, const Curve& b, double x_min, double x_max, int points = 55);
+double observed_order(double r1, double r2, double r3, double change12, double change23);
+// Fills in the changes and orders of runs (ascending resolution, their validations done) and
+// writes OUT/convergence.csv, OUT/plot_convergence.py and OUT/convergence.png.
+ResolutionStudy finish_resolution_study(std::vector<StudyRun> runs,
+                                        const std::filesystem::path& out);
+std::string convergence_csv(const ResolutionStudy& s);
+std::string convergence_summary(const ResolutionStudy& s, const std::filesystem::path& out);
 
 }  // namespace sph::io

@@ -147,6 +147,23 @@ TEST_F(Validate, WritesCsvAndPngAndPrintsTheErrorsOfItsCsv) {
       << r.out;
   expect_printed(std::stod(m[1]), eh.rms, "height RMS");
   expect_printed(std::stod(m[2]), eh.rms_pct, "height RMS %");
+  // The front with the release delay fitted: the printed dT gives the printed error, from the
+  // CSV, and no other delay on the search's grid gives less.
+  ASSERT_TRUE(std::regex_search(
+      r.out, m,
+      std::regex("release delay fitted: dT = " + num + " \\(" + num + " ms\\), RMS error " + num +
+                 " = " + num + "%")))
+      << r.out;
+  auto delayed = [&](double d) {
+    std::vector<double> x{0}, y{Z.front()};
+    for (std::size_t i = 0; i < T.size(); ++i) x.push_back(T[i] + d), y.push_back(Z[i]);
+    return errors(x, y, surge["T"], surge["Z"]);
+  };
+  const double dT = std::stod(m[1]);
+  expect_printed(std::stod(m[2]), 1000 * dT / std::sqrt(2 * g / a), "delay in ms");
+  expect_printed(std::stod(m[4]), delayed(dT).rms_pct, "delayed front RMS %");
+  for (double d = 0; d <= 0.5; d += 0.005)
+    EXPECT_GE(delayed(d).rms_pct, delayed(dT).rms_pct - 1e-9) << "dT " << d;
   // And the CSV's experiment columns are the tables interpolated at T and tau.
   for (std::size_t i = 0; i < ts.size(); i += 7) {
     EXPECT_NEAR(t["Z_experiment"][i], interp(surge["T"], surge["Z"], T[i]), 1e-6) << "row " << i;
@@ -155,6 +172,52 @@ TEST_F(Validate, WritesCsvAndPngAndPrintsTheErrorsOfItsCsv) {
   }
   // The log keeps the summary too.
   EXPECT_NE(slurp(out / "log.txt").find("surge front Z(T)"), std::string::npos);
+}
+
+// A resolution study: a folder per resolution, each a whole validation, and convergence.csv
+// whose errors are those runs' and whose changes are the RMS differences of their curves.
+TEST_F(Validate, AResolutionStudyRunsEachAndMeasuresHowTheCurvesMove) {
+  const fs::path out = dir_ / "study";
+  const Result r =
+      run(kSph + " validate dam-break --resolution 4,5,6 --threads 2 --quiet -o " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* f : {"R4", "R5", "R6"}) {
+    EXPECT_TRUE(fs::exists(out / f / "validation.csv")) << f;
+    EXPECT_TRUE(fs::exists(out / f / "particles.pvd")) << f;
+  }
+  EXPECT_EQ(slurp(out / "convergence.png").substr(0, 8), "\x89PNG\r\n\x1a\n");
+  std::vector<std::string> header;
+  Table c = read_csv(out / "convergence.csv", &header);
+  ASSERT_EQ(c["resolution"], (std::vector<double>{4, 5, 6}));
+  EXPECT_TRUE(std::isnan(c["front_change"][0]));
+  const char* runs[] = {"R4", "R5", "R6"};
+  for (int k = 1; k < 3; ++k) {
+    Table a = read_csv(out / runs[k] / "validation.csv");
+    Table b = read_csv(out / runs[k - 1] / "validation.csv");
+    double s2 = 0, h2 = 0;
+    for (int i = 0; i < 55; ++i) {
+      const double x = 0.3 + 2.7 * i / 54;
+      const double dz = interp(a["T"], a["Z"], x) - interp(b["T"], b["Z"], x);
+      const double dh = interp(a["tau"], a["H"], x) - interp(b["tau"], b["H"], x);
+      s2 += dz * dz, h2 += dh * dh;
+    }
+    EXPECT_NEAR(c["front_change"][k], std::sqrt(s2 / 55), 1e-6) << runs[k];
+    EXPECT_NEAR(c["height_change"][k], std::sqrt(h2 / 55), 1e-6) << runs[k];
+    EXPECT_GT(c["front_change"][k], 0) << runs[k];
+  }
+  // Each row's errors are what that run printed.
+  const std::string num = "([0-9.eE+-]+)";
+  std::smatch m;
+  std::string text = r.out;
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE(std::regex_search(text, m, std::regex("surge front Z\\(T\\).*RMS error " + num +
+                                                      " = " + num + "%")))
+        << r.out;
+    expect_printed(std::stod(m[2]), 100 * c["front_rms_relative"][k], "front % of run " +
+                                                                           std::to_string(k));
+    text = m.suffix();
+  }
+  EXPECT_NE(r.out.find("observed order of convergence of Z(T)"), std::string::npos) << r.out;
 }
 
 TEST_F(Validate, WithoutMatplotlibItSaysSoKeepsTheCsvAndExits4) {
@@ -177,7 +240,10 @@ TEST_F(Validate, BadArgumentsAreRejectedWithStatus2AndWriteNothing) {
     std::vector<std::string> words;
   } bad[] = {
       {"validate dam-brake", {"dam-break"}},
-      {"validate dam-break --resolution 1", {"--resolution"}},
+      {"validate dam-break --resolution 1", {"--resolution 1", "2 to 1000"}},
+      {"validate dam-break --resolution 8,x", {"--resolution 8,x", "\"x\" is not a resolution"}},
+      {"validate dam-break --resolution 8,6", {"distinct and ascending"}},
+      {"validate dam-break --resolution 6,2000", {"\"2000\"", "2 to 1000"}},
       {"validate dam-break --set time.dtt=1", {"time.dtt"}},
       {"validate dam-break --set 'particles.blocks=[{\"min\":[0,0,0],\"max\":[0.05,0.05,0.05]}]'",
        {"Martin & Moyce", "height 2a"}},

@@ -231,6 +231,47 @@ TEST(Compare, ErrorsAtTheExperimentsAbscissae) {
   EXPECT_TRUE(std::isnan(none.rms));
 }
 
+// The release-delay fit: a simulation that is the experiment started 0.2 earlier (its value at
+// x is the experiment's at x + 0.2) is found to lead by 0.2, with no error left; one that already
+// matches, or lags, gets no delay (the gate can only hold the experiment back).
+TEST(FitReleaseDelay, FindsTheLeadOfAnEarlierStartAndNeverANegativeOne) {
+  const Curve exp{{0, 0.5, 1, 1.5, 2, 2.5, 3}, {1, 1.1, 1.3, 1.7, 2.2, 2.8, 3.5}};
+  auto sampled = [&](double lead) {
+    Curve c;
+    for (int i = 0; i <= 300; ++i) {
+      const double x = 0.01 * i, at = std::min(x + lead, 3.0);
+      c.x.push_back(x), c.y.push_back(at <= 0 ? 1.0 : interpolate(exp, std::max(at, 0.0)));
+    }
+    return c;
+  };
+  const DelayFit lead = fit_release_delay(sampled(0.2), exp, 3.0);
+  EXPECT_NEAR(lead.delay, 0.2, 1e-9);
+  EXPECT_LT(lead.error.rms_relative, 1e-9);
+  EXPECT_GT(compare(sampled(0.2), exp, 3.0).rms_relative, 0.05);  // unfitted: 9.7% off
+  EXPECT_EQ(lead.error.missing, 0u);
+  const DelayFit same = fit_release_delay(sampled(0.0), exp, 3.0);
+  EXPECT_EQ(same.delay, 0.0);
+  EXPECT_LT(same.error.rms_relative, 1e-9);
+  const DelayFit lag = fit_release_delay(sampled(-0.2), exp, 3.0);
+  EXPECT_EQ(lag.delay, 0.0);
+  EXPECT_DOUBLE_EQ(lag.error.rms_relative, compare(sampled(-0.2), exp, 3.0).rms_relative);
+}
+
+// Richardson: changes that follow C (R1^-p - R2^-p), C (R2^-p - R3^-p) give back p; changes
+// that shrink more slowly than any power (here: not at all) give NaN.
+TEST(ObservedOrder, RecoversThePowerOfTheChangesAndNoneWhenTheyDoNotShrink) {
+  for (double p : {0.5, 1.0, 2.0}) {
+    const double d12 = std::pow(12, -p) - std::pow(16, -p), d23 = std::pow(16, -p) - std::pow(24, -p);
+    EXPECT_NEAR(observed_order(12, 16, 24, 3 * d12, 3 * d23), p, 1e-6) << p;
+  }
+  // 12 -> 16 -> 24 with equal changes is first order (1/12 - 1/16 = 1/16 - 1/24).
+  EXPECT_NEAR(observed_order(12, 16, 24, 0.02, 0.02), 1.0, 1e-6);
+  EXPECT_TRUE(std::isnan(observed_order(12, 16, 24, 0.02, 0.04)));
+  EXPECT_TRUE(std::isnan(observed_order(12, 16, 24, 0.0, 0.01)));
+  const Curve a{{0, 1, 2}, {0, 1, 2}}, b{{0, 1, 2}, {0.5, 1.5, 2.5}};
+  EXPECT_NEAR(curve_change(a, b, 0, 2), 0.5, 1e-12);
+}
+
 std::string error_of(const DamBreakSettings& st) {
   try {
     dam_break_validation_case(st);
