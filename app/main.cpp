@@ -156,14 +156,11 @@ std::vector<int> resolution_list(const std::string& text) {
   while (true) {
     const std::size_t comma = text.find(',', start);
     const std::string item = text.substr(start, comma == std::string::npos ? comma : comma - start);
-    std::size_t used = 0;
-    int r = 0;
-    try {
-      r = std::stoi(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (item.empty() || used != item.size() || r < 2 || r > 1000)
+    // Digits only: no sign, no spaces (std::stoi alone would take " 6" and "+6").
+    const bool digits = !item.empty() && item.size() <= 4 &&
+                        item.find_first_not_of("0123456789") == std::string::npos;
+    const int r = digits ? std::stoi(item) : 0;
+    if (!digits || r < 2 || r > 1000)
       throw sph::io::CaseError("--resolution " + text + ": \"" + item +
                                "\" is not a resolution; give whole numbers of particles across "
                                "the column width a, 2 to 1000, e.g. 16 or 12,16,24");

@@ -734,7 +734,8 @@ void check_consistency(const Case& c, const Reader& r) {
         "dfsph's pressure solve updates the velocities in float; use \"float\" with dfsph");
   if (s.wall_drag > 0.0f && !s.wall_particles)
     r.fail("walls.drag_coefficient = " + Reader::num(s.wall_drag) +
-           " acts through boundary particles: set walls.particles = true, or 0 for no drag");
+           " acts through boundary particles: set walls.particles = true, or "
+           "walls.drag_coefficient = 0 for no drag");
   if (s.fluid.gradient_correction == "scalar" && s.fluid.pressure_solver == "wcsph" &&
       s.fluid.pressure_force != "symmetric")
     r.fail(

@@ -385,7 +385,7 @@ DelayFit fit_release_delay(const Curve& sim, const Curve& experiment, double x_m
       if (sim.x[i] + d > 0.0) shifted.x.push_back(sim.x[i] + d), shifted.y.push_back(sim.y[i]);
     const CurveError e = compare(shifted, experiment, x_max);
     if (e.missing == best.error.missing && e.rms_relative < best.error.rms_relative)
-      best = {d, e};
+      best = {d, e, k == steps};
   }
   return best;
 }
@@ -461,7 +461,10 @@ std::string validation_summary(const DamBreakValidation& v, const fs::path& out)
   o << "surge front with the experiment's release delay fitted: dT = " << d.delay << " ("
     << 1000 * d.delay / std::sqrt(2 * v.g / v.a) << " ms), RMS error " << d.error.rms << " = "
     << 100 * d.error.rms_relative << "%, max relative error " << 100 * d.error.max_relative
-    << "% at T = " << d.error.max_relative_at << "\n";
+    << "% at T = " << d.error.max_relative_at
+    << (d.at_limit ? " (the search's limit, dT = 1.5: the front is far ahead of the experiment)"
+                   : "")
+    << "\n";
   o << "wrote " << (out / "validation.csv").string();
   if (v.plotted) o << ", " << (out / "validation.png").string();
   o << "\n";
@@ -535,7 +538,7 @@ for k, (folder, label) in enumerate(runs):
 left.plot(exp_T, exp_Z, "o", mfc="none", color="k", label="Martin & Moyce (1952)")
 right.plot(exp_tau, exp_H, "s", mfc="none", color="k", label="Martin & Moyce (1952)")
 left.set_xlim(0, 3.3); left.set_ylim(0.8, 5)
-right.set_xlim(0, 3.3); right.set_ylim(0, 1.05)
+right.set_xlim(0, 3.3); right.set_ylim(0, 1.1)
 left.set_xlabel("T = t sqrt(2g/a)"); left.set_ylabel("Z = z/a (surge front)")
 right.set_xlabel("tau = t sqrt(g/a)"); right.set_ylabel("H = h/(2a) (height at the back wall)")
 left.set_title("surge front, by resolution", fontsize=10)

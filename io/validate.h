@@ -116,9 +116,11 @@ CurveError compare(const Curve& simulated, const Curve& experiment, double x_max
 struct DelayFit {
   double delay = 0;
   CurveError error;
+  bool at_limit = false;
 };
+// at_limit: the best delay is d_max itself (the error might fall further beyond it).
 DelayFit fit_release_delay(const Curve& simulated, const Curve& experiment, double x_max,
-                           double d_max = 0.5, double step = 0.005);
+                           double d_max = 1.5, double step = 0.005);
 
 // One measurement of the run.
 struct DamBreakSample {

@@ -244,6 +244,8 @@ TEST_F(Validate, BadArgumentsAreRejectedWithStatus2AndWriteNothing) {
       {"validate dam-break --resolution 8,x", {"--resolution 8,x", "\"x\" is not a resolution"}},
       {"validate dam-break --resolution 8,6", {"distinct and ascending"}},
       {"validate dam-break --resolution 6,2000", {"\"2000\"", "2 to 1000"}},
+      {"validate dam-break --resolution ' 6'", {"\" 6\" is not a resolution"}},
+      {"validate dam-break --resolution +6", {"\"+6\" is not a resolution"}},
       {"validate dam-break --set time.dtt=1", {"time.dtt"}},
       {"validate dam-break --set 'particles.blocks=[{\"min\":[0,0,0],\"max\":[0.05,0.05,0.05]}]'",
        {"Martin & Moyce", "height 2a"}},

@@ -252,6 +252,11 @@ TEST(FitReleaseDelay, FindsTheLeadOfAnEarlierStartAndNeverANegativeOne) {
   const DelayFit same = fit_release_delay(sampled(0.0), exp, 3.0);
   EXPECT_EQ(same.delay, 0.0);
   EXPECT_LT(same.error.rms_relative, 1e-9);
+  EXPECT_FALSE(lead.at_limit);
+  // A lead beyond the search's reach: the best is the limit, and it says so.
+  const DelayFit far = fit_release_delay(sampled(0.2), exp, 3.0, 0.1);
+  EXPECT_NEAR(far.delay, 0.1, 1e-9);
+  EXPECT_TRUE(far.at_limit);
   const DelayFit lag = fit_release_delay(sampled(-0.2), exp, 3.0);
   EXPECT_EQ(lag.delay, 0.0);
   EXPECT_DOUBLE_EQ(lag.error.rms_relative, compare(sampled(-0.2), exp, 3.0).rms_relative);

@@ -132,11 +132,13 @@ sph::test::Probes settled_probes(float spacing, double settle, int samples,
   std::printf(
       "%s, s = %g m, t = %g .. %.2f s: floor pressure %.1f Pa, weight per area %.1f Pa (%+.2f%%), "
       "gradient %.4f rho0 g, kappa %.4f, kappa x floor %+.2f%%, kappa x gradient %.4f rho0 g, "
-      "fit RMS %.2f Pa, max density error %.3f%%, max speed %.4f m/s, %lld steps\n",
+      "fit RMS %.2f Pa, max density error %.3f%% (at y = %.4f m; time-averaged %.3f%%), max speed "
+      "%.4f m/s, %lld steps\n",
       gradient_correction, spacing, settle, sim.time(), r.floor_pressure, r.expected,
       100 * (r.floor_pressure / r.expected - 1), r.gradient / 9810, q.kappa,
       100 * (q.kappa * r.floor_pressure / r.expected - 1), q.kappa * r.gradient / 9810, q.fit_rms,
-      100 * r.max_density_error, r.max_speed, (long long)sim.steps());
+      100 * r.max_density_error, q.max_density_error_y, 100 * q.max_mean_density_error, r.max_speed,
+      (long long)sim.steps());
   return q;
 }
 
@@ -176,13 +178,18 @@ TEST(Models, HydrostaticTankWithTaitAndBoundaryParticles) {
 // -0.10%, +0.11%, +0.04%; gradient 0.996-1.005 rho0 g; fit RMS 1.2-2.2 Pa; max density error
 // 0.85%, 1.14%, 0.92%, 0.90% (uncorrected 0.92% in its window: a single particle's figure that
 // moves with rounding, 0.70% in an earlier build of the same formula); max speed 0.039-0.049 m/s
-// (uncorrected 0.21). Bounds: the 3% (over ten times the spread), the uncorrected
-// test's 1.5% and 0.25 m/s.
+// (uncorrected 0.21). The largest deviation is in the floor layer (y = s/2) in three of the four
+// windows; averaged over each window's 26 states, each particle's density is within 0.787%,
+// 0.775%, 0.814%, 0.802% of rho0 (the floor's hydrostatic compression gH / c0^2 is 0.5%).
+// Bounds: the 3% (over ten times the spread); the 1% on the settled
+// (time-averaged) density, 0.19 points above the largest window, five times the windows'
+// spread; the uncorrected test's 1.5% and 0.25 m/s on single states.
 TEST(Models, GradientCorrectionMakesTheTanksPressureHydrostatic) {
   const sph::test::Probes q = settled_probes(0.01f, 1.5, 26, "scalar");
   const Hydrostatics& r = q.fit;
   EXPECT_NEAR(r.floor_pressure / r.expected, 1.0, 0.03);
   EXPECT_NEAR(r.gradient / (1000 * 9.81), 1.0, 0.03);
+  EXPECT_LT(q.max_mean_density_error, 0.01);
   EXPECT_LT(r.max_density_error, 0.015);
   EXPECT_LT(r.max_speed, 0.25);
 }
@@ -239,14 +246,17 @@ TEST(Models, DISABLED_FineHydrostaticTank) {
   EXPECT_NEAR(q.kappa * q.fit.floor_pressure / q.fit.expected, 1.0, 0.03);
   EXPECT_NEAR(q.kappa * q.fit.gradient / (1000 * 9.81), 1.0, 0.03);
 }
-// With the gradient correction (Release): floor +0.04%, gradient 0.9994 rho0 g, fit RMS 0.55 Pa,
-// max density error 1.70% (2.3% without), max speed 0.035 m/s, 14,066 steps, 68 s on 2 threads.
-// The density bound is the measured figure's, not the 1%, which single particles miss.
+// With the gradient correction (Release): floor +0.01% to +0.04%, gradient 0.999 rho0 g, fit RMS
+// 0.55-0.74 Pa, max density error 1.52-1.70% in single states (2.3% without; one particle, at
+// y = 0.07 m), 0.74% time-averaged, max speed 0.033-0.035 m/s, 14,066 steps, 1-4 min on 2
+// threads (two builds of the same formula). The single-state bound is the measured figure's, not
+// the 1%, which single particles miss.
 TEST(Models, DISABLED_FineHydrostaticTankWithGradientCorrection) {
   const sph::test::Probes q = settled_probes(0.005f, 1.5, 26, "scalar");
   EXPECT_NEAR(q.fit.floor_pressure / q.fit.expected, 1.0, 0.03);
   EXPECT_NEAR(q.fit.gradient / (1000 * 9.81), 1.0, 0.03);
   EXPECT_LT(q.fit.max_density_error, 0.02);
+  EXPECT_LT(q.max_mean_density_error, 0.01);
 }
 
 // The seed's trapezoid update grows an oscillation's energy by (1 + w^2 dt^2 / 2) per step;

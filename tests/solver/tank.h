@@ -102,6 +102,11 @@ struct Probes {
   // equation-of-state gradient of rho0 g / kappa.
   double kappa = 0;
   std::vector<std::pair<double, double>> profile;  // (y, mean p) at each probe height
+  // Where fit.max_density_error was (the particle's height, m), and the same error of each
+  // particle's density averaged over the samples (particles in the measured region in all of
+  // them): the settled field without the states' jitter.
+  double max_density_error_y = 0;
+  double max_mean_density_error = 0;
 };
 
 inline Probes probe(sph::Simulation& sim, int samples, double interval, double dt = 1e-3) {
@@ -119,6 +124,7 @@ inline Probes probe(sph::Simulation& sim, int samples, double interval, double d
   const double spiky1 = -45.0 / (3.14159265358979323846 * std::pow(h, 6));
   double kappa_sum = 0;
   long kappa_n = 0;
+  std::map<int32_t, std::pair<double, int>> by_id;  // sum of densities, samples
   for (int k = 0; k < samples; ++k) {
     if (k > 0) run_to(sim, sim.time() + interval, dt);
     const sph::Particles& p = sim.particles();
@@ -128,8 +134,10 @@ inline Probes probe(sph::Simulation& sim, int samples, double interval, double d
       if (x.y > H - 2 * h || x.x < s.domain.min.x + h || x.x > s.domain.max.x - h ||
           x.z < s.domain.min.z + h || x.z > s.domain.max.z - h)
         continue;
-      r.fit.max_density_error = std::max(
-          r.fit.max_density_error, std::abs(double(p.density[i]) / s.fluid.rest_density - 1.0));
+      const double err = std::abs(double(p.density[i]) / s.fluid.rest_density - 1.0);
+      if (err > r.fit.max_density_error) r.fit.max_density_error = err, r.max_density_error_y = x.y;
+      auto& acc = by_id[p.id[i]];
+      acc.first += p.density[i], ++acc.second;
       if (x.y < h) continue;
       double kappa = 0;
       for (std::size_t j = 0; j < p.size(); ++j) {
@@ -173,6 +181,11 @@ inline Probes probe(sph::Simulation& sim, int samples, double interval, double d
   for (const auto& [y, pm] : r.profile)
     if (y >= h && y <= H - 2 * h) ss += (pm - p0 - slope * y) * (pm - p0 - slope * y);
   r.fit_rms = std::sqrt(ss / n);
+  for (const auto& [id, acc] : by_id)
+    if (acc.second == samples)
+      r.max_mean_density_error =
+          std::max(r.max_mean_density_error,
+                   std::abs(acc.first / samples / s.fluid.rest_density - 1.0));
   r.kappa = kappa_sum / double(kappa_n);
   r.fit.floor_pressure = p0;
   r.fit.gradient = -slope;
