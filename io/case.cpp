@@ -127,7 +127,7 @@ void describe(V& v, Case& c) {
   v.number("walls.friction", s.wall_friction, "1", Range{0, 1},
            "viscosity against boundary particles: 0 free slip, 1 no slip");
   v.number("walls.drag_coefficient", s.wall_drag, "1", Range{0, 1},
-           "C_f of the wall shear tau = rho C_f |u_t| u_t (smooth walls ~0.004); 0 = off");
+           "C_f of the walls' shear tau = rho C_f |u_t| u_t (smooth ~0.004; not obstacles); 0 off");
   v.emitters("emitters", s.emitters, "nozzles that add fluid");
   v.number("time.dt", s.time.dt, "s", open_lo(0, 1e3), "fixed time step");
   v.number("time.end", s.time.end, "s", Range{0, 1e7}, "simulated end time");

@@ -183,7 +183,7 @@ struct SceneDef {
   // How much of the fluid's viscosity acts between fluid and boundary particles (walls and
   // obstacles at rest), 0..1: 0 lets the fluid slide freely, 1 is a no-slip wall.
   float wall_friction = 0.0f;
-  // Turbulent wall shear stress against boundary particles (walls and obstacles at rest), the
+  // Turbulent wall shear stress at the domain's walls (their boundary particles), the
   // quadratic (Chezy) resistance law tau_w = rho C_f |u_t| u_t, u_t the fluid's velocity along
   // the wall: C_f, 1 (0 = off). Dressler, "Hydraulic resistance effect upon the dam-break
   // functions", J. Res. Natl. Bur. Stand. 49 (1952), and Whitham, Proc. R. Soc. A 227 (1955),
@@ -193,6 +193,9 @@ struct SceneDef {
   // wall_friction's viscous stress it does not change as h shrinks. The stress is spread over
   // the fluid next to the wall by |sum_b V_b grad W_ib|, a smoothed delta of the wall surface,
   // scaled so that over a flat wall the fluid's particles together feel exactly tau_w per area.
+  // The domain's walls only: an obstacle's single layer of samples (and the fluid lattice kept a
+  // spacing off it) would need its own normalisation, so obstacles stay free of it (measured
+  // with the walls' normalisation on a box's top face: 13-20% of tau_w).
   // Smooth glass or perspex channels: about 0.004 (Manning n = 0.0095 s/m^(1/3) at 1 cm depth,
   // C_f = g n^2 / depth^(1/3); a turbulent flat plate at Re_x = 1e5 gives 0.006).
   float wall_drag = 0.0f;

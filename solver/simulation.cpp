@@ -174,6 +174,11 @@ void Simulation::sample_boundary() {
                     : density_kernel(kernel_, std::sqrt(double(i * i + j * j)) * s, kernels_.h);
   const double gamma = planar * scene_.fluid.particle_mass / scene_.fluid.rest_density;
   bpsi_.resize(bx_.size());
+  // The wall drag acts on the domain's walls only (see SceneDef::wall_drag): 1 for their samples.
+  if (scene_.wall_drag > 0.0f) {
+    bdrag_.resize(bx_.size());
+    for (std::size_t b = 0; b < bx_.size(); ++b) bdrag_[b] = wall[b] ? 1.0f : 0.0f;
+  }
   const float rho0 = scene_.fluid.rest_density;
   for (std::size_t b = 0; b < bx_.size(); ++b) {
     if (wall[b]) {
@@ -906,6 +911,7 @@ void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
   const Vec3* bx = bx_.data();
   const float* psi = bpsi_.data();
   [[maybe_unused]] const float* gc = gcorr_.data();
+  [[maybe_unused]] const float* on_wall = bdrag_.data();
   const bool monaghan = monaghan_;
   const Vec3* vel = particles_.velocity.data();
   const float friction = scene_.wall_friction;
@@ -945,9 +951,9 @@ void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
           a += d * (psi[b] * qi * dw / rr);
         if constexpr (Drag) {
           if constexpr (kIsMuller<K>)
-            wall_gradient += d * (psi[b] * c3 * hr * hr / rr);
+            wall_gradient += d * (on_wall[b] * psi[b] * c3 * hr * hr / rr);
           else
-            wall_gradient += d * (psi[b] * dw / rr);
+            wall_gradient += d * (on_wall[b] * psi[b] * dw / rr);
         }
         if (friction == 0.0f) continue;
         if (monaghan) {
@@ -1402,7 +1408,7 @@ std::size_t Simulation::memory_bytes() const {
   b += p.field_bytes();    // registered fields (double precision's low parts, DFSPH's kappa)
   b += bytes(xyz_);
   b += lists_.memory_bytes() + bytes(q_) + bytes(gcorr_);
-  b += bytes(bx_) + bytes(bpsi_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
+  b += bytes(bx_) + bytes(bpsi_) + bytes(bdrag_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
   return b + grid_.memory_bytes() + dfsph_memory_bytes();
 }
 

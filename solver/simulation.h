@@ -309,6 +309,7 @@ class Simulation {
   // Boundary particles, in their grid's cell order.
   std::vector<Vec3> bx_;
   std::vector<float> bpsi_;
+  std::vector<float> bdrag_;  // SceneDef::wall_drag: 1 for a wall's sample, 0 for an obstacle's
   std::vector<float> bnear2_;  // per fluid particle: squared distance to its nearest sample (< h^2)
   // Cells of edge h (27 per query) rather than h / 2: the samples cover the domain's surface
   // only, and half-h cells over the whole domain held 36 bytes per fluid particle at 1M

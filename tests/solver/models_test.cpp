@@ -9,6 +9,7 @@
 #include <map>
 #include <numeric>
 
+#include "solver/shapes.h"
 #include "solver/simulation.h"
 #include "tank.h"
 
@@ -235,6 +236,36 @@ TEST(Models, WallDragIsTheShearLawsForceOverAFlatFloor) {
         EXPECT_LT(std::abs(fz), 1e-4 * std::abs(fx)) << kernel;
       }
     }
+}
+
+// The drag acts on the domain's walls, not on obstacles: the same slab sliding on the top face of
+// a box obstacle (away from the walls) feels no drag along x (rounding only: measured below 1e-8
+// N; with the walls' normalisation applied to the box it felt 13-20% of tau_w).
+TEST(Models, WallDragLeavesObstaclesFree) {
+  const float s = 0.01f, U = 2.0f;
+  sph::SceneDef sc = tank(1.0f, 0.3f, s);
+  sph::ObstacleDef o;
+  o.type = "box";
+  o.box = {{0.2f, 0.0f, 0.2f}, {0.8f, 0.1f, 0.8f}};
+  o.shape = sph::make_box(o.box);
+  sc.obstacles = {o};
+  sc.particles.blocks = {{{0.3f, 0.1f, 0.3f}, {0.7f, 0.18f, 0.7f}}};
+  sc.particles.initial_velocity = {U, 0, 0};
+  sc.gravity = {0, 0, 0};
+  sc.fluid.viscosity = 0;
+  sc.fluid.equation_of_state = "tait";
+  sc.fluid.pressure_force = "symmetric";
+  sc.wall_particles = true;
+  sc.wall_drag = 0.004f;
+  sph::Simulation sim(sc, 1);
+  sim.evaluate();
+  const sph::Particles& p = sim.particles();
+  double fx = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    fx += double(sim.scene().fluid.particle_mass) * p.acceleration[i].x;
+  std::printf("slab on an obstacle: F_x %.3g N (tau_w A = %.3g N)\n", fx, 1000.0 * 0.004 * U * U * 0.16);
+  EXPECT_GT(sim.model_stats().count(Model::WallDrag), 0);
+  EXPECT_LT(std::abs(fx), 1e-6);
 }
 
 // The finer tank for the README (20 particles per height, minutes): run with
