@@ -184,6 +184,12 @@ int cmd_validate(const std::vector<int>& resolutions, const std::string& out,
                                "--resolution 12,16,24");
   const bool study = resolutions.size() > 1;
   std::vector<sph::io::DamBreakSettings> settings;
+  // A study writes convergence.* and log.txt into OUT itself: not into another case's output.
+  if (study && !force && fs::is_regular_file(fs::path(out) / "case.json"))
+    throw sph::io::CaseError(
+        out + " holds a run's output (" + (fs::path(out) / "case.json").string() +
+        "); a resolution study writes its runs into " + out +
+        "/R<R> and its convergence files beside them: choose another folder, or --force");
   std::vector<std::string> folders;
   for (int r : resolutions) {
     sph::io::DamBreakSettings st;

@@ -736,6 +736,12 @@ void check_consistency(const Case& c, const Reader& r) {
     r.fail("walls.drag_coefficient = " + Reader::num(s.wall_drag) +
            " acts through boundary particles: set walls.particles = true, or "
            "walls.drag_coefficient = 0 for no drag");
+  if (s.fluid.gradient_correction == "scalar" && !s.wall_particles)
+    r.fail(
+        "fluid.gradient_correction = \"scalar\" counts the walls' boundary particles in each "
+        "particle's kappa: set walls.particles = true (without them every particle at a wall "
+        "would read as missing neighbours and be stiffened), or fluid.gradient_correction = "
+        "\"none\"");
   if (s.fluid.gradient_correction == "scalar" && s.fluid.pressure_solver == "wcsph" &&
       s.fluid.pressure_force != "symmetric")
     r.fail(

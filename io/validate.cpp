@@ -375,6 +375,8 @@ DelayFit fit_release_delay(const Curve& sim, const Curve& experiment, double x_m
   DelayFit best;
   best.error = compare(sim, experiment, x_max);
   if (sim.x.empty() || !(step > 0)) return best;
+  // Every delay is judged on the points the run itself reaches (a delayed curve reaches further).
+  x_max = std::min(x_max, sim.x.back());
   const int steps = int(std::floor(d_max / step + 1e-9));
   for (int k = 1; k <= steps; ++k) {
     const double d = k * step;
@@ -652,8 +654,8 @@ std::string convergence_summary(const ResolutionStudy& st, const fs::path& out) 
     if (std::isfinite(p))
       o << "p = " << p << "\n";
     else
-      o << "none (the last change is larger against the one before than any power R^-p, p > 0, "
-           "would leave it: slower than power-law convergence, or none)\n";
+      o << "none: no R^-p with 0 < p <= 20 fits the last two changes (they shrink more slowly "
+           "than any power, or grow, or one is 0)\n";
   };
   if (st.runs.size() >= 3) {
     order("Z(T)", st.front_order);

@@ -190,8 +190,8 @@ std::string validation_summary(const DamBreakValidation& v, const std::filesyste
 //           without the experiment: it shrinks towards 0 when the solution converges.
 //   order:  for three or more resolutions, the observed order p of Z_R = Z_inf + C R^-p from the
 //           last two changes (Richardson): the p for which (R1^-p - R2^-p) / (R2^-p - R3^-p) is
-//           their ratio; NaN when no p > 0 gives it (the changes shrink more slowly than any
-//           power of R would make them, or grow).
+//           their ratio; NaN when no p in (0, 20] gives it (the changes shrink more slowly than
+//           any power of R would make them, or grow, or one is 0).
 // OUT/convergence.csv has a row per resolution; OUT/convergence.png (by OUT/plot_convergence.py)
 // draws every resolution's curves against the experiment.
 struct StudyRun {

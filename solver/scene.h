@@ -192,7 +192,9 @@ struct SceneDef {
   // resolution here resolves (about 0.5 mm at t = 0.2 s for nu = 1e-6 m^2/s), so unlike
   // wall_friction's viscous stress it does not change as h shrinks. The stress is spread over
   // the fluid next to the wall by |sum_b V_b grad W_ib|, a smoothed delta of the wall surface,
-  // scaled so that over a flat wall the fluid's particles together feel exactly tau_w per area.
+  // scaled so that over a flat wall the fluid's particles together feel exactly tau_w per area;
+  // each component of that sum is one axis-normal wall's delta, and drags along that wall, so
+  // stresses add where walls meet.
   // The domain's walls only: an obstacle's single layer of samples (and the fluid lattice kept a
   // spacing off it) would need its own normalisation, so obstacles stay free of it (measured
   // with the walls' normalisation on a box's top face: 13-20% of tau_w).

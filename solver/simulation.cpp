@@ -970,14 +970,19 @@ void Simulation::add_boundary_forces([[maybe_unused]] const K& kernel) {
         }
       }
     if constexpr (Drag) {
-      // tau_w / (rho delta-weighted): a_i = -K C_f |u_t| u_t delta_i, delta_i = |wall_gradient|
-      // / rho0, u_t = v_i without its part along the wall normal wall_gradient / |...|.
-      const float g2 = length2(wall_gradient);
-      if (g2 > 0.0f) {
-        const float g = std::sqrt(g2);
-        const Vec3 normal = wall_gradient * (1.0f / g);
-        const Vec3 ut = vi - normal * dot(vi, normal);
-        a -= ut * (drag * length(ut) * g);
+      // a_i = -K C_f sum over the axes of delta_a |u_t| u_t, u_t = v_i without its component
+      // along axis a, delta_a = |wall_gradient_a| / rho0: the domain's walls are planes normal to
+      // the axes, so each component is one wall's delta. Where two walls meet (the floor and a
+      // side wall) their stresses add, each along its own wall; one combined normal would add
+      // the deltas as sqrt(d1^2 + d2^2) (29% low) and, in a corner, push a particle moving into
+      // one wall along the other.
+      const float gw[3] = {std::abs(wall_gradient.x), std::abs(wall_gradient.y),
+                           std::abs(wall_gradient.z)};
+      for (int ax = 0; ax < 3; ++ax) {
+        if (gw[ax] == 0.0f) continue;
+        Vec3 ut = vi;
+        ut[ax] = 0.0f;
+        a -= ut * (drag * length(ut) * gw[ax]);
       }
     }
     acc[i] += a;

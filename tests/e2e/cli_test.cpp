@@ -69,9 +69,14 @@ TEST_F(Cli, BadInputIsRejectedWithStatus2AndTouchesNothing) {
                       " --set walls.particles=true"),
                   {"particles.precision", "dfsph", "float"}, out);
   // The seed's pressure force is the average form, which the correction does not apply to.
-  expect_rejected(run(kSph + " run " + seed() + o + " --set fluid.gradient_correction=scalar"),
+  expect_rejected(run(kSph + " run " + seed() + o +
+                      " --set fluid.gradient_correction=scalar --set walls.particles=true"),
                   {"fluid.gradient_correction = \"scalar\"", "fluid.pressure_force = \"symmetric\"",
                    "now \"average\""}, out);
+  // Its kappa counts the walls' boundary particles, which the seed's walls do not have.
+  expect_rejected(run(kSph + " run " + seed() + o +
+                      " --set fluid.gradient_correction=scalar --set fluid.pressure_force=symmetric"),
+                  {"fluid.gradient_correction = \"scalar\"", "walls.particles = true"}, out);
   // The wall drag acts through boundary particles, which the seed's walls do not have.
   expect_rejected(run(kSph + " run " + seed() + o + " --set walls.drag_coefficient=0.004"),
                   {"walls.drag_coefficient = 0.004", "walls.particles = true"}, out);

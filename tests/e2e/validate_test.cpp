@@ -218,6 +218,18 @@ TEST_F(Validate, AResolutionStudyRunsEachAndMeasuresHowTheCurvesMove) {
     text = m.suffix();
   }
   EXPECT_NE(r.out.find("observed order of convergence of Z(T)"), std::string::npos) << r.out;
+  // A study does not write into another run's folder.
+  const fs::path other = dir_ / "other";
+  ASSERT_EQ(run(kSph + " run " + (kSource / "cases/seed_box.json").string() + " -o " +
+                other.string() + " --set time.end=0.015 --quiet")
+                .status,
+            0);
+  const Result again =
+      run(kSph + " validate dam-break --resolution 4,5 --threads 2 --quiet -o " + other.string());
+  EXPECT_EQ(again.status, 2) << again.out;
+  EXPECT_NE(again.out.find("holds a run's output"), std::string::npos) << again.out;
+  EXPECT_FALSE(fs::exists(other / "R4"));
+  EXPECT_FALSE(fs::exists(other / "convergence.csv"));
 }
 
 TEST_F(Validate, WithoutMatplotlibItSaysSoKeepsTheCsvAndExits4) {

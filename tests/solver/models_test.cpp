@@ -34,7 +34,7 @@ TEST(Models, SeedSceneRunsNoOptionalModel) {
                   Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard,
                   Model::Emitters, Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH,
                   Model::CubicSplineKernel, Model::WendlandKernel, Model::DoublePrecision,
-                  Model::GradientCorrection}) {
+                  Model::GradientCorrection, Model::WallDrag}) {
     EXPECT_EQ(m.count(x), 0) << sph::model_name(x);
     EXPECT_EQ(m.time(x), 0.0) << sph::model_name(x);
   }
@@ -200,13 +200,18 @@ TEST(Models, GradientCorrectionMakesTheTanksPressureHydrostatic) {
 // is rho0 C_f U^2 times the floor area it covers (its columns times s^2), against the motion,
 // for every kernel; without drag there is none. The force has no other cause along x: the
 // pressure terms of a uniform flow are symmetric in x, and Mueller's viscosity of a uniform
-// velocity is zero. Measured: the ratio is 1 to 1e-4 (the normalisation is exact for this
-// lattice; what is left is float rounding), |F_z| < 1e-6 |F_x|.
+// velocity is zero. At h = 2, 2.5 and 3 spacings (one wall layer at 2, two at 2.5 and 3, where
+// the stress also reaches the second fluid layer). Measured: the ratio is 1 to 2e-7 (the
+// normalisation is exact for this lattice; what is left is float rounding), |F_z| < 1e-8 N.
+// Bound 1e-4: 500 times the rounding, while a volume taken as s^3 instead of m / rho0 was 1-3%
+// off (measured while writing it).
 TEST(Models, WallDragIsTheShearLawsForceOverAFlatFloor) {
   for (const char* kernel : {"muller", "cubic_spline", "wendland"})
+    for (float hs : {2.0f, 2.5f, 3.0f})
     for (float cf : {0.0f, 0.004f}) {
       const float s = 0.01f, U = 2.0f;
       sph::SceneDef sc = tank(1.0f, 0.08f, s);
+      sc.particles.support_radius = hs * s;
       sc.particles.blocks = {{{0.3f, 0, 0.3f}, {0.7f, 0.08f, 0.7f}}};
       sc.particles.initial_velocity = {U, 0, 0};
       sc.gravity = {0, 0, 0};
@@ -225,17 +230,55 @@ TEST(Models, WallDragIsTheShearLawsForceOverAFlatFloor) {
             fz += double(sim.scene().fluid.particle_mass) * p.acceleration[i].z;
       const double area = 40 * 40 * double(s) * s;
       const double expected = -1000.0 * cf * U * U * area;
-      std::printf("%s, C_f %g: F_x %.6g N, expected %.6g N, F_z %.3g N\n", kernel, cf, fx,
-                  expected, fz);
+      std::printf("%s, h = %g s, C_f %g: F_x %.6g N, expected %.6g N, ratio %.7f, F_z %.3g N\n",
+                  kernel, hs, cf, fx, expected, cf > 0 ? fx / expected : 0.0, fz);
       if (cf == 0.0f) {
         EXPECT_EQ(sim.model_stats().count(Model::WallDrag), 0);
         EXPECT_LT(std::abs(fx), 1e-6);  // rounding: measured 6e-9 to 8e-9 N
       } else {
         EXPECT_GT(sim.model_stats().count(Model::WallDrag), 0);
-        EXPECT_NEAR(fx / expected, 1.0, 0.01) << kernel;
-        EXPECT_LT(std::abs(fz), 1e-4 * std::abs(fx)) << kernel;
+        EXPECT_NEAR(fx / expected, 1.0, 1e-4) << kernel << " h = " << hs << " s";
+        EXPECT_LT(std::abs(fz), 1e-4 * std::abs(fx)) << kernel << " h = " << hs << " s";
       }
     }
+}
+
+// Where two walls meet, each adds its own stress along itself: the slab against the floor and the
+// side wall z = 0, sliding along x, feels rho0 C_f U^2 times the floor area plus the side wall's,
+// and no force along y or z (the corner's samples push neither way along x's normal planes).
+TEST(Models, WallDragAtAnEdgeIsBothWallsStresses) {
+  for (const char* kernel : {"muller", "wendland"}) {
+    const float s = 0.01f, U = 2.0f;
+    sph::SceneDef sc = tank(1.0f, 0.08f, s);
+    sc.particles.blocks = {{{0.3f, 0, 0}, {0.7f, 0.08f, 0.4f}}};
+    sc.particles.initial_velocity = {U, 0, 0};
+    sc.gravity = {0, 0, 0};
+    sc.fluid.viscosity = 0;
+    sc.fluid.equation_of_state = "tait";
+    sc.fluid.pressure_force = "symmetric";
+    sc.fluid.kernel = kernel;
+    sc.wall_particles = true;
+    sc.wall_drag = 0.004f;
+    sph::SceneDef off = sc;
+    off.wall_drag = 0;
+    sph::Simulation sim(sc, 1), ref(off, 1);
+    sim.evaluate();
+    ref.evaluate();
+    // The drag's force: the difference from the same state without it (the walls' pressure
+    // pushes the slab along z, the same in both).
+    double f[3] = {0, 0, 0};
+    const double m = sim.scene().fluid.particle_mass;
+    for (std::size_t i = 0; i < sim.particles().size(); ++i)
+      for (int a = 0; a < 3; ++a)
+        f[a] += m * (double(sim.particles().acceleration[i][a]) - ref.particles().acceleration[i][a]);
+    const double expected = -1000.0 * 0.004 * U * U * (0.4 * 0.4 + 0.4 * 0.08);
+    // Measured: 0.9937 (muller), 0.9947 (wendland), y and z exactly 0; what is missing is the
+    // slab's top edge, where the side wall's delta lacks the fluid above it. Bound 1%.
+    std::printf("%s: drag at an edge %.5g N, expected %.5g N (ratio %.5f), y %.3g N, z %.3g N\n",
+                kernel, f[0], expected, f[0] / expected, f[1], f[2]);
+    EXPECT_NEAR(f[0] / expected, 1.0, 0.01) << kernel;
+    EXPECT_LT(std::abs(f[1]) + std::abs(f[2]), 1e-6) << kernel;
+  }
 }
 
 // The drag acts on the domain's walls, not on obstacles: the same slab sliding on the top face of
