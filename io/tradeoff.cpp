@@ -323,10 +323,7 @@ if bad: title += " (left out: " + "; ".join(bad)[:120] + ")"
 ax.set_title(title, fontsize=10)
 ax.grid(True, which="both", color="0.9")
 ax.legend(loc="best")
-tmp = os.path.join(here, ".tradeoff.png.tmp")
-fig.savefig(tmp, dpi=110, format="png")
-os.replace(tmp, os.path.join(here, "tradeoff.png"))
-)PY";
+)PY" << plot_save("tradeoff.png");
   return s.str();
 }
 

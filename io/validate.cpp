@@ -182,10 +182,7 @@ right.set_ylabel("H = h/(2a) (height at the back wall)")
 right.set_title("residual column; " + height_note, fontsize=10)
 right.legend(loc="upper right")
 fig.tight_layout()
-tmp = os.path.join(here, ".validation.png.tmp")
-fig.savefig(tmp, dpi=110, format="png")
-os.replace(tmp, os.path.join(here, "validation.png"))
-)PY";
+)PY" << plot_save("validation.png");
   return s.str();
 }
 
@@ -239,6 +236,12 @@ except ImportError as e:
     sys.exit(3)
 here = os.path.dirname(os.path.abspath(__file__))
 )PY";
+
+std::string plot_save(const std::string& png) {
+  return "tmp = os.path.join(here, \"." + png + ".tmp\")\n"
+         "fig.savefig(tmp, dpi=110, format=\"png\")\n"
+         "os.replace(tmp, os.path.join(here, \"" + png + "\"))\n";
+}
 
 bool run_plot_script(const fs::path& script, const fs::path& png, std::string& message) {
   std::vector<std::string> pythons;
@@ -547,10 +550,7 @@ left.set_title("surge front, by resolution", fontsize=10)
 right.set_title("residual column, by resolution", fontsize=10)
 left.legend(loc="upper left", fontsize=8); right.legend(loc="upper right", fontsize=8)
 fig.tight_layout()
-tmp = os.path.join(here, ".convergence.png.tmp")
-fig.savefig(tmp, dpi=110, format="png")
-os.replace(tmp, os.path.join(here, "convergence.png"))
-)PY";
+)PY" << plot_save("convergence.png");
   return s.str();
 }
 }  // namespace

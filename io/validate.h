@@ -173,6 +173,9 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& settings, const Ru
 // backend), exits with status 3 (which run_plot_script reports as "matplotlib is missing") when
 // matplotlib is not there, and sets `here`, the script's folder.
 extern const char* const kPlotPreamble;
+// The closing of such a script: fig saved as `here`/png through a temporary file (so a reader
+// never sees half a PNG).
+std::string plot_save(const std::string& png);
 bool run_plot_script(const std::filesystem::path& script, const std::filesystem::path& png,
                      std::string& message);
 

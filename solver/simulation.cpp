@@ -203,21 +203,22 @@ void Simulation::sample_boundary() {
     // makes m / rho0 differ from s^3 by the kernel sum's error), so that sum_i m a_i over the
     // fluid at a flat wall is exactly rho0 C_f |u_t| u_t times the wall's area.
     const int layers = std::max(1, int(std::ceil(kernels_.h / s - 1e-4f)) - 1);
-    const long reach = long(std::ceil(kernels_.h / s)) + 1;
+    const long lateral = long(std::ceil(kernels_.h / s)) + 1;
     const double vb = double(scene_.fluid.particle_mass) / scene_.fluid.rest_density, h = kernels_.h;
     double total = 0;
-    for (int k = 0; (k + 0.5) * s < 2 * h; ++k) {
-      double gy = 0;
-      for (int l = 0; l < layers; ++l)
-        for (long i = -reach; i <= reach; ++i)
-          for (long j = -reach; j <= reach; ++j) {
-            const double dy = (k + 0.5) * s + (l + 0.5) * s;
-            const double r = std::sqrt(double(i * i + j * j) * s * s + dy * dy);
-            if (r >= h) continue;
-            with_kernel([&](const auto& kern) { gy += vb * r_slope(kern, float(r)) * dy / (r * r); });
-          }
-      total += vb / (double(s) * s) * gy;
-    }
+    with_kernel([&](const auto& kern) {
+      for (int k = 0; (k + 0.5) * s < 2 * h; ++k) {
+        double gy = 0;
+        for (int l = 0; l < layers; ++l)
+          for (long i = -lateral; i <= lateral; ++i)
+            for (long j = -lateral; j <= lateral; ++j) {
+              const double dy = (k + 0.5) * s + (l + 0.5) * s;
+              const double r = std::sqrt(double(i * i + j * j) * s * s + dy * dy);
+              if (r < h) gy += vb * r_slope(kern, float(r)) * dy / (r * r);
+            }
+        total += vb / (double(s) * s) * gy;
+      }
+    });
     drag_norm_ = total > 0 ? 1.0 / total : 0.0;
   }
 }
@@ -615,7 +616,7 @@ void Simulation::compute_pressure() {
     float* q = q_.data();
 #pragma omp parallel for simd num_threads(threads_) if (n > 16384)
     for (long i = 0; i < n; ++i) q[i] = p[i] / (rho[i] * rho[i]);
-    if (gradient_correction_) {
+    if (gradient_correction_) {  // the momentum equation's pressure p_i / kappa_i
       const float* gc = gcorr_.data();
 #pragma omp parallel for simd num_threads(threads_) if (n > 16384)
       for (long i = 0; i < n; ++i) q[i] *= gc[i];

@@ -195,13 +195,30 @@ TEST(Models, GradientCorrectionMakesTheTanksPressureHydrostatic) {
   EXPECT_LT(r.max_speed, 0.25);
 }
 
+// The wall-drag tests' scene: a block of fluid sliding at 2 m/s along x in a tank 1 m wide and
+// 1.5 H high (spacing 0.01 m), no gravity, no viscosity, Tait and the symmetric force, wall
+// particles, drag coefficient cf.
+sph::SceneDef sliding_slab(sph::Box block, float H, const char* kernel, float cf) {
+  sph::SceneDef sc = tank(1.0f, H, 0.01f);
+  sc.particles.blocks = {block};
+  sc.particles.initial_velocity = {2.0f, 0, 0};
+  sc.gravity = {0, 0, 0};
+  sc.fluid.viscosity = 0;
+  sc.fluid.equation_of_state = "tait";
+  sc.fluid.pressure_force = "symmetric";
+  sc.fluid.kernel = kernel;
+  sc.wall_particles = true;
+  sc.wall_drag = cf;
+  return sc;
+}
+
 // walls.drag_coefficient: a slab of fluid, 8 layers deep, sliding at U along x over the floor,
 // away from the side walls, without gravity or viscosity. The wall shear law's total force on it
 // is rho0 C_f U^2 times the floor area it covers (its columns times s^2), against the motion,
 // for every kernel; without drag there is none. The force has no other cause along x: the
 // pressure terms of a uniform flow are symmetric in x, and Mueller's viscosity of a uniform
 // velocity is zero. At h = 2, 2.5 and 3 spacings (one wall layer at 2, two at 2.5 and 3, where
-// the stress also reaches the second fluid layer). Measured: the ratio is 1 to 2e-7 (the
+// the stress also reaches the second fluid layer). Measured: the ratio is 1 to 1e-6 (the
 // normalisation is exact for this lattice; what is left is float rounding), |F_z| < 1e-8 N.
 // Bound 1e-4: 500 times the rounding, while a volume taken as s^3 instead of m / rho0 was 1-3%
 // off (measured while writing it).
@@ -210,17 +227,8 @@ TEST(Models, WallDragIsTheShearLawsForceOverAFlatFloor) {
     for (float hs : {2.0f, 2.5f, 3.0f})
     for (float cf : {0.0f, 0.004f}) {
       const float s = 0.01f, U = 2.0f;
-      sph::SceneDef sc = tank(1.0f, 0.08f, s);
+      sph::SceneDef sc = sliding_slab({{0.3f, 0, 0.3f}, {0.7f, 0.08f, 0.7f}}, 0.08f, kernel, cf);
       sc.particles.support_radius = hs * s;
-      sc.particles.blocks = {{{0.3f, 0, 0.3f}, {0.7f, 0.08f, 0.7f}}};
-      sc.particles.initial_velocity = {U, 0, 0};
-      sc.gravity = {0, 0, 0};
-      sc.fluid.viscosity = 0;
-      sc.fluid.equation_of_state = "tait";
-      sc.fluid.pressure_force = "symmetric";
-      sc.fluid.kernel = kernel;
-      sc.wall_particles = true;
-      sc.wall_drag = cf;
       sph::Simulation sim(sc, 1);
       sim.evaluate();
       const sph::Particles& p = sim.particles();
@@ -248,17 +256,9 @@ TEST(Models, WallDragIsTheShearLawsForceOverAFlatFloor) {
 // and no force along y or z (the corner's samples push neither way along x's normal planes).
 TEST(Models, WallDragAtAnEdgeIsBothWallsStresses) {
   for (const char* kernel : {"muller", "wendland"}) {
-    const float s = 0.01f, U = 2.0f;
-    sph::SceneDef sc = tank(1.0f, 0.08f, s);
-    sc.particles.blocks = {{{0.3f, 0, 0}, {0.7f, 0.08f, 0.4f}}};
-    sc.particles.initial_velocity = {U, 0, 0};
-    sc.gravity = {0, 0, 0};
-    sc.fluid.viscosity = 0;
-    sc.fluid.equation_of_state = "tait";
-    sc.fluid.pressure_force = "symmetric";
-    sc.fluid.kernel = kernel;
-    sc.wall_particles = true;
-    sc.wall_drag = 0.004f;
+    const float U = 2.0f;
+    const sph::SceneDef sc =
+        sliding_slab({{0.3f, 0, 0}, {0.7f, 0.08f, 0.4f}}, 0.08f, kernel, 0.004f);
     sph::SceneDef off = sc;
     off.wall_drag = 0;
     sph::Simulation sim(sc, 1), ref(off, 1);
@@ -285,21 +285,14 @@ TEST(Models, WallDragAtAnEdgeIsBothWallsStresses) {
 // a box obstacle (away from the walls) feels no drag along x (rounding only: measured below 1e-8
 // N; with the walls' normalisation applied to the box it felt 13-20% of tau_w).
 TEST(Models, WallDragLeavesObstaclesFree) {
-  const float s = 0.01f, U = 2.0f;
-  sph::SceneDef sc = tank(1.0f, 0.3f, s);
+  const float U = 2.0f;
+  sph::SceneDef sc =
+      sliding_slab({{0.3f, 0.1f, 0.3f}, {0.7f, 0.18f, 0.7f}}, 0.3f, "muller", 0.004f);
   sph::ObstacleDef o;
   o.type = "box";
   o.box = {{0.2f, 0.0f, 0.2f}, {0.8f, 0.1f, 0.8f}};
   o.shape = sph::make_box(o.box);
   sc.obstacles = {o};
-  sc.particles.blocks = {{{0.3f, 0.1f, 0.3f}, {0.7f, 0.18f, 0.7f}}};
-  sc.particles.initial_velocity = {U, 0, 0};
-  sc.gravity = {0, 0, 0};
-  sc.fluid.viscosity = 0;
-  sc.fluid.equation_of_state = "tait";
-  sc.fluid.pressure_force = "symmetric";
-  sc.wall_particles = true;
-  sc.wall_drag = 0.004f;
   sph::Simulation sim(sc, 1);
   sim.evaluate();
   const sph::Particles& p = sim.particles();
