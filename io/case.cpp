@@ -426,12 +426,15 @@ class Reader {
                                 [&](const ObstacleKeys& x) { return d.type == x.type; });
     if (t == obstacle_types().end())
       fail(k + ".type = \"" + d.type + "\" is not allowed: use one of " + types);
+    // Every type may move (ObstacleDef::velocity): its keys after the type's own.
+    std::vector<std::string> allowed = t->keys;
+    allowed.insert(allowed.end(), {"velocity", "start", "stop"});
     std::string keys;
-    for (const std::string& name : t->keys) keys += (keys.empty() ? "\"" : ", \"") + name + "\"";
+    for (const std::string& name : allowed) keys += (keys.empty() ? "\"" : ", \"") + name + "\"";
     for (const auto& [name, _] : o.items())
-      if (std::find(t->keys.begin(), t->keys.end(), name) == t->keys.end()) {
+      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
         std::string hint;
-        for (const std::string& known : t->keys)
+        for (const std::string& known : allowed)
           if (edit_distance(name, known) <= std::max<std::size_t>(2, name.size() / 3))
             hint = " (did you mean " + known + "?)";
         fail("unknown key " + k + "." + name + hint + ": a " + d.type + " has " + keys);
@@ -482,6 +485,15 @@ class Reader {
     } catch (const std::invalid_argument& e) {  // the shape refused what passed the checks
       fail(k + ": " + e.what());
     }
+    if (o.contains("velocity"))
+      d.velocity = read_vec3(k + ".velocity", o["velocity"], "m/s", coord);
+    if (o.contains("start")) d.start = read_number(k + ".start", o["start"], "s", Range{0, 1e7});
+    if (o.contains("stop")) d.stop = read_number(k + ".stop", o["stop"], "s", Range{0, 1e30});
+    if (!(d.start < d.stop))
+      fail(k + ": start = " + num(d.start) + " s must be below stop = " + num(d.stop) + " s");
+    if (!d.moves() && (o.contains("start") || o.contains("stop")))
+      fail(k + ": start and stop time a motion: give " + k +
+           ".velocity [vx, vy, vz] (m/s), non-zero");
     return d;
   }
   Vec3 read_vec3(const std::string& key, const json& j, const char* unit, Range r) const {
@@ -696,7 +708,13 @@ void check_consistency(const Case& c, const Reader& r) {
     if (!room.contains(b.min) || !room.contains(b.max))
       r.fail("obstacles[" + std::to_string(i) + "] (" + s.obstacles[i].type + ") spans " +
              v(b.min) + " .. " + v(b.max) + ", outside the domain " + v(s.domain.min) + " .. " +
-             v(s.domain.max) + ": every obstacle must lie within the domain");
+             v(s.domain.max) + ": every obstacle must lie within the domain at t = 0 (a moving "
+             "one may leave it later)");
+    if (s.obstacles[i].moves() && s.wall_friction > 0.0f)
+      r.fail("obstacles[" + std::to_string(i) + "].velocity with walls.friction = " +
+             Reader::num(s.wall_friction) +
+             ": the boundary friction holds every boundary particle at rest, so it is allowed "
+             "only with walls.friction = 0 when an obstacle moves");
   }
   if (s.particles.support_radius < s.particles.spacing)
     r.fail("particles.support_radius = " + Reader::num(s.particles.support_radius) +
@@ -856,6 +874,7 @@ class Writer {
       } else {  // the path as resolved (absolute), so the written case reads from anywhere
         j["file"] = o.file, j["scale"] = clean(o.scale), j["translate"] = vec(o.translate);
       }
+      if (o.moves()) j["velocity"] = vec(o.velocity), j["start"] = o.start, j["stop"] = o.stop;
       a.push_back(j);
     }
     at(k) = a;

@@ -180,7 +180,7 @@ std::size_t remove_earlier_run(const fs::path& out) {
       if (earlier.surface_enabled) extra = earlier.surface_output.extra_format;
     } catch (const CaseError&) {
     }
-  for (const char* sub : {"particles", "surface"}) {
+  for (const char* sub : {"particles", "surface", "obstacles"}) {
     const fs::path pvd = out / (std::string(sub) + ".pvd");
     const std::vector<PvdEntry> entries = listed_in(pvd);
     for (const PvdEntry& e : entries) {
@@ -231,7 +231,7 @@ std::string changed_keys(const std::string& a, const std::string& b) {
 
 // A ParaView script for the whole output: `paraview --script=OUT/view.py`. Also runs under
 // pvpython, saving a picture of the last frame to $SPH_VIEW_SCREENSHOT when that is set.
-std::string view_script(bool surface, bool obstacles) {
+std::string view_script(bool surface, bool obstacles, bool moving) {
   std::string s = R"PY(# Opens this sph output in ParaView: paraview --script=view.py
 # (under pvpython, set SPH_VIEW_SCREENSHOT=file.png to save a picture of the last frame)
 import os
@@ -259,8 +259,13 @@ water.Specular = 0.4
 )PY";
   if (obstacles)
     s +=
-        R"PY(solids = XMLPolyDataReader(registrationName="obstacles", FileName=[os.path.join(here, "obstacles.vtp")])
-solid = Show(solids, view)
+        moving
+            ? R"PY(solids = PVDReader(registrationName="obstacles", FileName=os.path.join(here, "obstacles.pvd"))
+)PY"
+            : R"PY(solids = XMLPolyDataReader(registrationName="obstacles", FileName=[os.path.join(here, "obstacles.vtp")])
+)PY";
+  if (obstacles)
+    s += R"PY(solid = Show(solids, view)
 solid.SetRepresentationType("Points")
 solid.ColorArrayName = [None, ""]
 solid.DiffuseColor = [0.75, 0.75, 0.75]
@@ -396,16 +401,45 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
 
   if (!resume) {
     write_file_atomic(o.out / "case.json", resolved_json(c, provenance(o.version, c)));
+    bool moving = false;
+    for (const ObstacleDef& ob : c.scene.obstacles) moving = moving || (ob.shape && ob.moves());
     write_file_atomic(o.out / "view.py",
-                      view_script(c.surface_enabled, !c.scene.obstacles.empty()));
+                      view_script(c.surface_enabled, !c.scene.obstacles.empty(), moving));
     if (!c.scene.obstacles.empty()) {
       // The obstacles as the solver sees them: their boundary particles, points on the surfaces.
-      Particles samples;
-      for (const ObstacleDef& ob : c.scene.obstacles)
-        if (ob.shape)
-          for (const Vec3& x : ob.shape->sample_surface(c.scene.particles.spacing))
-            samples.add(x, {});
-      write_particles(samples, o.out / "obstacles.vtp", ParticleFormat::Vtp, c.output.compress);
+      auto samples_at = [&](double t) {
+        Particles samples;
+        for (const ObstacleDef& ob : c.scene.obstacles)
+          if (ob.shape)
+            for (const Vec3& x : ob.shape->sample_surface(c.scene.particles.spacing))
+              samples.add(x + ob.displacement(t), {});
+        return samples;
+      };
+      write_particles(samples_at(0.0), o.out / "obstacles.vtp", ParticleFormat::Vtp,
+                      c.output.compress);
+      if (moving) {
+        // Their motion is the case's, known in advance: obstacles.pvd lists them at every frame
+        // time, one file per place they stand (a frame where none moved reuses the last file).
+        fs::create_directories(o.out / "obstacles", ec);
+        if (ec)
+          throw IoError((o.out / "obstacles").string() + ": cannot create it: " + ec.message());
+        PvdCollection solids(o.out / "obstacles.pvd");
+        std::vector<Vec3> last;
+        std::string file;
+        const std::vector<double> at = frame_times(c.scene.time);
+        for (std::size_t k = 0; k < at.size(); ++k) {
+          std::vector<Vec3> place;
+          for (const ObstacleDef& ob : c.scene.obstacles) place.push_back(ob.displacement(at[k]));
+          if (file.empty() || place != last) {
+            file = "obstacles/" + frame_file_name(k, "vtp");
+            write_particles(samples_at(at[k]), o.out / file, ParticleFormat::Vtp,
+                            c.output.compress);
+            last = place;
+          }
+          solids.add(at[k], file);
+        }
+        solids.write();
+      }
     }
   }
   Log log(o.out / "log.txt", o.console, o.warnings, resume != nullptr);

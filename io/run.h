@@ -77,8 +77,9 @@ RunReport run_case(const Case& c, const RunOptions& options);
 RunReport resume_run(const RunOptions& options);
 
 // OUT/view.py, the ParaView script a run writes (`paraview --script=OUT/view.py`): the particle
-// series, the surface series when there is one, the obstacles' samples when there are some.
-std::string view_script(bool surface, bool obstacles);
+// series, the surface series when there is one, the obstacles' samples when there are some
+// (OUT/obstacles.pvd, their series, when one of them moves).
+std::string view_script(bool surface, bool obstacles, bool moving = false);
 
 // "" when out is a folder or does not exist; otherwise (a file given where sph wants an output
 // folder, e.g. the case file) a message naming it and what to give instead.

@@ -419,6 +419,18 @@ Case dam_break_validation_case(const DamBreakSettings& st) {
       "time.dt=" + exact(t.dt * scale),
       "time.end=" + exact(end_frames),
   };
+  if (!(st.gate_speed >= 0.0 && st.gate_speed <= 1000.0))
+    throw CaseError("--gate-speed " + exact(st.gate_speed) +
+                    ": out of range; the gate's lift speed in m/s, 0 (no gate) to 1000");
+  if (st.gate_speed > 0.0) {
+    const Box& d = base.scene.domain;
+    const double x0 = d.min.x + col.a + 0.5 * s, height = double(d.max.y) - d.min.y;
+    sets.push_back("obstacles=[{\"type\": \"box\", \"min\": [" + exact(x0) + ", " +
+                   exact(d.min.y) + ", " + exact(d.min.z) + "], \"max\": [" + exact(x0 + s) +
+                   ", " + exact(d.max.y) + ", " + exact(d.max.z) + "], \"velocity\": [0, " +
+                   exact(st.gate_speed) + ", 0], \"stop\": " + exact(height / st.gate_speed) +
+                   "}]");
+  }
   // Then the user's own settings again, so that what they set explicitly wins.
   sets.insert(sets.end(), st.overrides.begin(), st.overrides.end());
   Case c = parse_case(kDamBreakCaseJson, source, sets);
@@ -450,7 +462,10 @@ std::string validation_summary(const DamBreakValidation& v, const fs::path& out)
   o << "Martin & Moyce (1952) dam break, n^2 = 2, a = " << v.a << " m: " << v.a / v.spacing
     << " particles across a (spacing " << v.spacing << " m, h = " << v.support_radius
     << " m, dt = " << v.dt << " s), " << v.particles << " particles, " << v.samples.size()
-    << " samples to t = " << (v.samples.empty() ? 0.0 : v.samples.back().t) << " s\n";
+    << " samples to t = " << (v.samples.empty() ? 0.0 : v.samples.back().t) << " s"
+    << (v.gate_speed > 0 ? ", released by a gate lifted at " + exact(v.gate_speed) + " m/s"
+                         : std::string())
+    << "\n";
   auto line = [&](const char* what, const char* x, const CurveError& e, bool with_max) {
     o << what << ", 0 < " << x << " <= 3, " << e.points << " experimental points: RMS error "
       << e.rms << " = " << 100 * e.rms_relative << "%";
@@ -486,6 +501,7 @@ DamBreakValidation validate_dam_break(const DamBreakSettings& st, const RunOptio
   v.support_radius = c.scene.particles.support_radius;
   v.dt = c.scene.time.dt;
   v.particles = particle_count(c.scene);
+  v.gate_speed = st.gate_speed;
 
   const ColumnGauge gauge = column_gauge(c.scene);
   const double T_per_t = std::sqrt(2 * col.g / col.a), tau_per_t = std::sqrt(col.g / col.a);

@@ -135,6 +135,11 @@ struct DamBreakSettings {
   std::vector<std::string> overrides;
   double sample_interval = 0.0025;  // s of simulated time between measurements
   double tau_end = 3.3;  // the run lasts to this tau (rounded up to a frame): errors need tau <= 3
+  // 0: the column is released at once (no gate). > 0: a gate holds it and is lifted at this
+  // speed from t = 0 (m/s): a plate one spacing thick across the tank's full height and depth,
+  // its face half a spacing in front of the column (where the walls' first layer would be), a
+  // moving obstacle (ObstacleDef::velocity) until it has risen the tank's height.
+  double gate_speed = 0;
 };
 
 // The shipped dam break at settings.resolution R: spacing a / R, support radius and time step
@@ -150,6 +155,7 @@ struct DamBreakValidation {
   double a = 0, g = 0;                             // m, m/s^2 of the run
   double spacing = 0, support_radius = 0, dt = 0;  // of the run, m, m, s
   std::size_t particles = 0;
+  double gate_speed = 0;  // m/s, DamBreakSettings::gate_speed
   std::vector<DamBreakSample> samples;
   CurveError front, height;  // Z over 0 < T <= 3, H over 0 < tau <= 3
   DelayFit front_delayed;    // the front with the experiment's release delay fitted (in T)

@@ -257,6 +257,7 @@ double Simulation::dfsph_solve(const K& kernel, bool divergence, double dt_d, in
 double Simulation::dfsph_step(double dt_max) {
   const uint32_t n = static_cast<uint32_t>(particles_.size());
   if (!dfsph_ready_) {
+    place_obstacles(time_);
     find_neighbours();
     compute_density();
     if (!bx_.empty()) add_boundary_density();
@@ -289,6 +290,7 @@ double Simulation::dfsph_step(double dt_max) {
   }
   particles_.acceleration.swap(dfsph_zero_acc_);
 
+  place_obstacles(time_ + dt);
   find_neighbours();
   compute_density();
   if (!bx_.empty()) add_boundary_density();

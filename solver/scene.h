@@ -3,6 +3,7 @@
 // the resolved values back out.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -148,7 +149,7 @@ struct TimeDef {
 };
 
 // A solid obstacle inside the domain (solver/shapes.h). The case loader fills in the parameters of
-// its type and builds `shape`; the solver uses only `shape`.
+// its type and builds `shape`; the solver uses only `shape` and the motion below.
 struct ObstacleDef {
   std::string type;    // "box", "sphere", "cylinder" or "mesh"
   Box box;             // box: its corners, m
@@ -159,7 +160,21 @@ struct ObstacleDef {
   std::string file;    // mesh: .stl/.obj/.ply path, resolved against the case file's folder
   float scale = 1;     // mesh: uniform scale applied first, then translate
   Vec3 translate;      // mesh, m
-  std::shared_ptr<const Shape> shape;
+  std::shared_ptr<const Shape> shape;  // where it is at t = 0
+  // Motion, for a gate lifted out of the fluid's way or a paddle: the obstacle translates at
+  // `velocity` (m/s) from `start` to `stop` (s) and rests before and after. Its boundary
+  // particles are moved and their volumes recomputed at every evaluation while it moves, so a
+  // still scene pays nothing. Zero velocity: it never moves.
+  Vec3 velocity{0, 0, 0};
+  double start = 0.0, stop = 1e30;
+  bool moves() const { return velocity.x != 0.0f || velocity.y != 0.0f || velocity.z != 0.0f; }
+  // Displacement from the t = 0 position at time t, m.
+  Vec3 displacement(double t) const {
+    const double moving = std::clamp(t - start, 0.0, stop - start);
+    return velocity * float(moving);
+  }
+  // Velocity at time t, m/s.
+  Vec3 velocity_at(double t) const { return t >= start && t < stop ? velocity : Vec3{}; }
 };
 
 struct SceneDef {

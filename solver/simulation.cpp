@@ -42,7 +42,8 @@ const char* model_name(Model m) {
                                           "cubic spline kernel",
                                           "wendland kernel",
                                           "gradient correction",
-                                          "wall drag"};
+                                          "wall drag",
+                                          "moving obstacles"};
   static_assert(std::size(names) == std::size_t(Model::kCount));
   return names[int(m)];
 }
@@ -108,14 +109,16 @@ Simulation::Simulation(const SceneDef& scene, int threads)
   if (f.pressure_solver == "dfsph") dfsph_init();
   double_ = scene_.particles.precision == "double";
   // Fluid lattice points within a spacing of an obstacle (or inside it) are left out: the
-  // obstacle's boundary particles stand in for them.
+  // obstacle's boundary particles stand in for them. One spacing away, as the walls' first layer
+  // stands from the fluid's, is kept whatever the rounding of the distance (a gate placed half a
+  // spacing beyond a column's edge lost the column's last layer at some spacings).
   const std::vector<Vec3> lattice = initial_positions(scene_);
   particles_.reserve(lattice.size());  // exactly, not push_back's doubling (emitters grow it)
+  const float keep = 0.999f * scene_.particles.spacing;
   for (const Vec3& x : lattice) {
     bool blocked = false;
     for (const ObstacleDef& o : scene_.obstacles)
-      blocked =
-          blocked || (o.shape && o.shape->signed_distance(x, nullptr) < scene_.particles.spacing);
+      blocked = blocked || (o.shape && o.shape->signed_distance(x, nullptr) < keep);
     if (!blocked) particles_.add(x, scene_.particles.initial_velocity);
   }
   // The low parts start at zero: the lattice's float positions are the exact initial state.
@@ -148,10 +151,77 @@ void Simulation::sample_boundary() {
     }
     wall_samples = pts.size();
   }
-  for (const ObstacleDef& o : scene_.obstacles)
-    if (o.shape)
-      for (const Vec3& x : o.shape->sample_surface(s)) pts.push_back(x);
+  moving_ = false;
+  for (const ObstacleDef& o : scene_.obstacles) moving_ = moving_ || (o.shape && o.moves());
+  if (moving_) {
+    if (scene_.wall_friction > 0.0f)
+      throw std::invalid_argument(
+          "walls.friction > 0 with a moving obstacle: the boundary friction holds every boundary "
+          "particle at rest; use walls.friction = 0 (or walls.drag_coefficient for the walls)");
+    wall_samples_ = pts;
+    obstacle_samples_.assign(scene_.obstacles.size(), {});
+    placed_.assign(scene_.obstacles.size(), Vec3{});
+  }
+  for (std::size_t i = 0; i < scene_.obstacles.size(); ++i) {
+    const ObstacleDef& o = scene_.obstacles[i];
+    if (!o.shape) continue;
+    const Vec3 d = o.displacement(0.0);
+    std::vector<Vec3> samples = o.shape->sample_surface(s);
+    for (const Vec3& x : samples) pts.push_back(x + d);
+    if (moving_) placed_[i] = d, obstacle_samples_[i] = std::move(samples);
+  }
   if (pts.empty()) return;
+  build_boundary(pts, wall_samples);
+  if (scene_.wall_drag > 0.0f) {
+    // The wall delta's integral across the fluid side of a flat wall made as the walls are
+    // (layers of the lattice at s/2, 3s/2, ... behind it, psi = m): fluid layers at s/2, 3s/2,
+    // ... in front, each particle's |sum_b V_b dW/dy| (the other components cancel) times its
+    // volume per column, V / s^2 with V = m / rho0 (not s: the mass that gives the lattice rho0
+    // makes m / rho0 differ from s^3 by the kernel sum's error), so that sum_i m a_i over the
+    // fluid at a flat wall is exactly rho0 C_f |u_t| u_t times the wall's area.
+    const int layers = std::max(1, int(std::ceil(kernels_.h / s - 1e-4f)) - 1);
+    const long lateral = long(std::ceil(kernels_.h / s)) + 1;
+    const double vb = double(scene_.fluid.particle_mass) / scene_.fluid.rest_density, h = kernels_.h;
+    double total = 0;
+    with_kernel([&](const auto& kern) {
+      for (int k = 0; (k + 0.5) * s < 2 * h; ++k) {
+        double gy = 0;
+        for (int l = 0; l < layers; ++l)
+          for (long i = -lateral; i <= lateral; ++i)
+            for (long j = -lateral; j <= lateral; ++j) {
+              const double dy = (k + 0.5) * s + (l + 0.5) * s;
+              const double r = std::sqrt(double(i * i + j * j) * s * s + dy * dy);
+              if (r < h) gy += vb * r_slope(kern, float(r)) * dy / (r * r);
+            }
+        total += vb / (double(s) * s) * gy;
+      }
+    });
+    drag_norm_ = total > 0 ? 1.0 / total : 0.0;
+  }
+}
+
+void Simulation::place_obstacles(double t) {
+  if (!moving_) return;
+  bool moved = false;
+  for (std::size_t i = 0; i < scene_.obstacles.size(); ++i)
+    moved = moved ||
+            (scene_.obstacles[i].shape && scene_.obstacles[i].displacement(t) != placed_[i]);
+  if (!moved) return;
+  const auto t0 = SteadyClock::now();
+  std::vector<Vec3> pts = wall_samples_;
+  for (std::size_t i = 0; i < scene_.obstacles.size(); ++i) {
+    if (!scene_.obstacles[i].shape) continue;
+    placed_[i] = scene_.obstacles[i].displacement(t);
+    for (const Vec3& x : obstacle_samples_[i]) pts.push_back(x + placed_[i]);
+  }
+  build_boundary(pts, wall_samples_.size());
+  const double sec = seconds_since(t0);
+  times_.neighbours += sec;
+  count(Model::MovingObstacles, sec, int64_t(pts.size()));
+}
+
+void Simulation::build_boundary(const std::vector<Vec3>& pts, std::size_t wall_samples) {
+  const float s = scene_.particles.spacing;
   std::vector<char> is_wall(pts.size());
   for (std::size_t k = 0; k < wall_samples; ++k) is_wall[k] = 1;
   bgrid_.build(pts);
@@ -194,33 +264,8 @@ void Simulation::sample_boundary() {
     });
     bpsi_[b] = static_cast<float>(gamma * rho0 / sum);
   }
-  bgrid_.drop_order();  // the samples never move: only runs() is needed from here on
-  if (scene_.wall_drag > 0.0f) {
-    // The wall delta's integral across the fluid side of a flat wall made as the walls are
-    // (layers of the lattice at s/2, 3s/2, ... behind it, psi = m): fluid layers at s/2, 3s/2,
-    // ... in front, each particle's |sum_b V_b dW/dy| (the other components cancel) times its
-    // volume per column, V / s^2 with V = m / rho0 (not s: the mass that gives the lattice rho0
-    // makes m / rho0 differ from s^3 by the kernel sum's error), so that sum_i m a_i over the
-    // fluid at a flat wall is exactly rho0 C_f |u_t| u_t times the wall's area.
-    const int layers = std::max(1, int(std::ceil(kernels_.h / s - 1e-4f)) - 1);
-    const long lateral = long(std::ceil(kernels_.h / s)) + 1;
-    const double vb = double(scene_.fluid.particle_mass) / scene_.fluid.rest_density, h = kernels_.h;
-    double total = 0;
-    with_kernel([&](const auto& kern) {
-      for (int k = 0; (k + 0.5) * s < 2 * h; ++k) {
-        double gy = 0;
-        for (int l = 0; l < layers; ++l)
-          for (long i = -lateral; i <= lateral; ++i)
-            for (long j = -lateral; j <= lateral; ++j) {
-              const double dy = (k + 0.5) * s + (l + 0.5) * s;
-              const double r = std::sqrt(double(i * i + j * j) * s * s + dy * dy);
-              if (r < h) gy += vb * r_slope(kern, float(r)) * dy / (r * r);
-            }
-        total += vb / (double(s) * s) * gy;
-      }
-    });
-    drag_norm_ = total > 0 ? 1.0 / total : 0.0;
-  }
+  // Static samples need only runs() from here on; moving ones are rebuilt from their copies.
+  bgrid_.drop_order();
 }
 
 void Simulation::find_neighbours() {
@@ -1045,6 +1090,8 @@ struct AdvanceInput {
   Box wall, dom;
   const std::vector<const Shape*>* obstacles;
   const std::vector<Box>* reach;
+  const Vec3 *shift, *ovel;  // each obstacle's displacement at the step's end, and velocity
+  float obstacle_speed;      // the fastest obstacle's speed, m/s
   std::size_t n_obstacles;
   const float* near2;
   std::size_t n_near;
@@ -1101,15 +1148,19 @@ AdvanceFaults advance_particles(const State& st, const AdvanceInput& in) {
       // inward normal velocity is reflected and damped like a wall's.
       // Only particles that were near a boundary sample can have reached a solid: the exact
       // distance of a mesh costs microseconds, and most particles stay a spacing away.
-      const float reach_i = in.guard_base + std::sqrt(float(length2(vn))) * float(dt);
+      // (A moving obstacle's samples may have come closer by its own move since they were placed.)
+      const float reach_i =
+          in.guard_base + (std::sqrt(float(length2(vn))) + in.obstacle_speed) * float(dt);
       const bool near = std::size_t(i) >= in.n_near || in.near2[i] < reach_i * reach_i;
       for (std::size_t o = 0; near && o < in.n_obstacles; ++o) {
         if (!(*in.reach)[o].contains(xn)) continue;
         Vec3 normal;
-        const float d = (*in.obstacles)[o]->signed_distance(State::narrow(xn), &normal);
+        const float d =
+            (*in.obstacles)[o]->signed_distance(State::narrow(xn) - in.shift[o], &normal);
         if (d >= r) continue;
         xn += V(normal * (r - d));
-        const auto vn_n = dot(vn, V(normal));
+        // The velocity relative to the obstacle's is reflected (a resting obstacle's is v).
+        const auto vn_n = dot(vn - V(in.ovel[o]), V(normal));
         if (vn_n < R(0)) vn -= V(normal) * ((R(1) + R(damping)) * vn_n);
       }
       st.store_x(i, xn);
@@ -1144,18 +1195,28 @@ void Simulation::advance(double dt_d, int mode) {
   const float r = in.r;
   in.wall = Box{scene_.domain.min + Vec3{r, r, r}, scene_.domain.max - Vec3{r, r, r}};
   in.dom = scene_.domain;
+  // Moving obstacles are guarded where they are at the step's end, against their own velocity.
   std::vector<const Shape*> obstacles;
   std::vector<Box> reach;
+  std::vector<Vec3> shift, ovel;
+  float obstacle_speed = 0;
   for (const ObstacleDef& o : scene_.obstacles)
     if (o.shape) {
       obstacles.push_back(o.shape.get());
+      const Vec3 d = o.displacement(time_ + dt_d);
       Box b = o.shape->bounds();
-      b.min -= Vec3{r, r, r};
-      b.max += Vec3{r, r, r};
+      b.min += d - Vec3{r, r, r};
+      b.max += d + Vec3{r, r, r};
       reach.push_back(b);
+      shift.push_back(d);
+      ovel.push_back(o.velocity_at(time_ + 0.5 * dt_d));
+      obstacle_speed = std::max(obstacle_speed, length(o.velocity));
     }
   in.obstacles = &obstacles;
   in.reach = &reach;
+  in.shift = shift.data();
+  in.ovel = ovel.data();
+  in.obstacle_speed = obstacle_speed;
   in.n_obstacles = mode == 2 ? 0 : obstacles.size();
   // A surface point lies within 0.7 spacings of a sample (tests/solver/shapes_test.cpp), so a
   // particle within its radius of the surface was within radius + 0.7 s + its move of a sample.
@@ -1304,7 +1365,8 @@ void Simulation::report_fault(double dt, int32_t bad_value, int32_t outside,
       nonfinite ? Cause::NonFinite : (outside != none ? Cause::LeftDomain : Cause::MovedTooFar));
 }
 
-void Simulation::evaluate() {
+void Simulation::evaluate(double t) {
+  place_obstacles(t);
   find_neighbours();
   compute_density();
   if (!bx_.empty()) add_boundary_density();
@@ -1360,15 +1422,15 @@ double Simulation::step(double dt_max) {
   if (leapfrog_) {
     // Kick-drift-kick: a(x_n) is left from the previous step (or computed now), the drift moves
     // to x_{n+1} with v_{n+1/2}, and a(x_{n+1}) closes the step and opens the next.
-    if (accelerations_current_ == 0.0) evaluate();
+    if (accelerations_current_ == 0.0) evaluate(time_);
     dt = next_step(dt_max);
     advance(dt, 1);
     accelerations_current_ = 0.0;
-    evaluate();
+    evaluate(time_ + dt);
     advance(dt, 2);
     count(Model::LeapFrog, 0, n);
   } else {
-    evaluate();
+    evaluate(time_);
     dt = next_step(dt_max);
     advance(dt, 0);
     accelerations_current_ = 0.0;
@@ -1414,7 +1476,10 @@ std::size_t Simulation::memory_bytes() const {
   b += p.field_bytes();    // registered fields (double precision's low parts, DFSPH's kappa)
   b += bytes(xyz_);
   b += lists_.memory_bytes() + bytes(q_) + bytes(gcorr_);
-  b += bytes(bx_) + bytes(bpsi_) + bytes(bdrag_) + bytes(bnear2_) + (bx_.empty() ? 0 : bgrid_.memory_bytes());
+  b += bytes(bx_) + bytes(bpsi_) + bytes(bdrag_) + bytes(bnear2_) +
+       (bx_.empty() ? 0 : bgrid_.memory_bytes());
+  b += bytes(wall_samples_) + bytes(placed_);
+  for (const std::vector<Vec3>& o : obstacle_samples_) b += bytes(o);
   return b + grid_.memory_bytes() + dfsph_memory_bytes();
 }
 

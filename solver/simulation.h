@@ -18,6 +18,8 @@
 // the particle spacing, each with the volume psi_b = rho0 / sum_k W_poly6(x_b - x_k) over the
 // boundary particles k near it, so sparse and dense samplings weigh the same. They add psi_b W to
 // the density and push back with the pressure of the fluid particle (pressure mirroring).
+// A moving obstacle (ObstacleDef::velocity) has its samples placed, and their volumes recomputed,
+// where it is at each evaluation's time; the guard reflects velocities relative to its own.
 // Instead of an equation of state, FluidDef::pressure_solver = "dfsph" solves for the pressure
 // that keeps the density at rho0 and the velocity divergence-free (solver/dfsph.h).
 // Fluid pair terms are antisymmetric in i, j, so with equal masses they conserve momentum.
@@ -78,6 +80,7 @@ enum class Model : int {
   WendlandKernel,     // Wendland 1995 C2
   GradientCorrection,  // fluid.gradient_correction = "scalar" (Bonet & Lok 1999's trace)
   WallDrag,            // walls.drag_coefficient > 0: Chezy wall shear (SceneDef::wall_drag)
+  MovingObstacles,     // an obstacle with a velocity: its boundary particles resampled
   kCount
 };
 const char* model_name(Model m);
@@ -154,8 +157,9 @@ class Simulation {
   double next_step(double dt_max);
 
   // Neighbours, densities, pressures and accelerations for the current positions, without moving
-  // anything (step() does this first). For tests and for sph info.
-  void evaluate();
+  // anything (step() does this first), with moving obstacles where they are at time(). For tests
+  // and for sph info.
+  void evaluate() { evaluate(time_); }
 
   StepLimits limits() const;  // from the last evaluate()/step()
 
@@ -249,6 +253,13 @@ class Simulation {
   void advance(double dt, int mode);
   void emit();
   void sample_boundary();
+  // The boundary particles from these samples (walls first, `walls` of them): grid, order,
+  // volumes, drag flags.
+  void build_boundary(const std::vector<Vec3>& pts, std::size_t walls);
+  // Moving obstacles (ObstacleDef::velocity) to where they are at time t; rebuilds the boundary
+  // particles if any of them is elsewhere. Nothing without moving obstacles.
+  void place_obstacles(double t);
+  void evaluate(double t);  // evaluate() with the obstacles placed at time t
   void count(Model m, double seconds, int64_t n) {
     stats_.evaluations[int(m)] += n;
     stats_.seconds[int(m)] += seconds;
@@ -315,6 +326,12 @@ class Simulation {
   // only, and half-h cells over the whole domain held 36 bytes per fluid particle at 1M
   // particles (start offsets of 9M mostly empty cells), more than every list.
   UniformGrid bgrid_;
+  // Moving obstacles: the wall samples and each obstacle's samples at t = 0, kept to rebuild the
+  // boundary particles from, and each obstacle's displacement in bx_ (all empty without them).
+  bool moving_ = false;
+  std::vector<Vec3> wall_samples_;
+  std::vector<std::vector<Vec3>> obstacle_samples_;
+  std::vector<Vec3> placed_;
   std::vector<double> discs_;
   double emitted_ = 0;
   std::vector<std::vector<Vec3>> disc_points_;  // each emitter's disc lattice

@@ -653,6 +653,65 @@ TEST(CaseObstacles, MeshFileProblemsAreCaseErrorsNamingThePath) {
   EXPECT_CONTAINS(with_mesh("big.obj"), "obstacles[0] (mesh) spans [0, 0, 0] .. [2, 2, 2]");
 }
 
+// A moving obstacle (a gate lifted out of the way): velocity, start and stop on any type, read,
+// written back and checked; friction against it is refused (its samples' velocity is not in
+// the boundary friction).
+TEST(CaseObstacles, AnyObstacleMayMoveWithAVelocityFromStartToStop) {
+  const std::string gate =
+      R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1], "velocity": [0, 1.5, 0],
+           "start": 0.1, "stop": 0.5}])";
+  const Case c = parse_case(obstacle_case(gate), "test.json");
+  ASSERT_EQ(c.scene.obstacles.size(), 1u);
+  const ObstacleDef& o = c.scene.obstacles[0];
+  EXPECT_TRUE(o.moves());
+  expect_same_vec(o.velocity, {0, 1.5f, 0}, "velocity");
+  EXPECT_EQ(o.start, 0.1);
+  EXPECT_EQ(o.stop, 0.5);
+  // At rest before start, 1.5 m/s for 0.4 s, at rest after stop.
+  EXPECT_EQ(o.displacement(0.05).y, 0.0f);
+  EXPECT_FLOAT_EQ(o.displacement(0.3).y, 0.3f);
+  EXPECT_FLOAT_EQ(o.displacement(2.0).y, 0.6f);
+  EXPECT_EQ(o.velocity_at(0.05).y, 0.0f);
+  EXPECT_EQ(o.velocity_at(0.3).y, 1.5f);
+  EXPECT_EQ(o.velocity_at(0.6).y, 0.0f);
+  const Case back = parse_case(resolved_json(c), "back.json");
+  expect_same_vec(back.scene.obstacles[0].velocity, o.velocity, "velocity");
+  EXPECT_EQ(back.scene.obstacles[0].start, 0.1);
+  EXPECT_EQ(back.scene.obstacles[0].stop, 0.5);
+  // A still obstacle writes no motion keys.
+  EXPECT_EQ(resolved_json(parse_case(obstacle_case(R"([{"type": "sphere", "centre": [0.5, 0.3, 0.5],
+                                                        "radius": 0.1}])"),
+                                     "s.json"))
+                .find("\"velocity\""),
+            std::string::npos);
+
+  auto err = [](const std::string& obstacles, const std::string& walls = "") {
+    std::string text = obstacle_case(obstacles);
+    if (!walls.empty()) text.insert(text.size() - 1, ", \"walls\": " + walls);
+    return error_of(text);
+  };
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
+                           "velocity": [0, 1, 0], "start": 0.5, "stop": 0.5}])"),
+                  "obstacles[0]: start = 0.5 s must be below stop = 0.5 s");
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1], "stop": 1}])"),
+                  "obstacles[0]: start and stop time a motion: give obstacles[0].velocity");
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
+                           "velocity": [0, 1]}])"),
+                  "obstacles[0].velocity must be an array of 3 numbers [x, y, z] (m/s)");
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
+                           "velocity": [0, 1, 0], "start": -1}])"),
+                  "obstacles[0].start = -1 is out of range");
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
+                           "velocty": [0, 1, 0]}])"),
+                  "unknown key obstacles[0].velocty (did you mean velocity?)");
+  EXPECT_CONTAINS(err(gate, R"({"particles": true, "friction": 0.5})"),
+                  "obstacles[0].velocity with walls.friction = 0.5: the boundary friction holds "
+                  "every boundary particle at rest");
+  EXPECT_NO_THROW(parse_case(obstacle_case(gate).insert(obstacle_case(gate).size() - 1,
+                                                        R"(, "walls": {"particles": true})"),
+                             "ok.json"));
+}
+
 TEST(CaseObstacles, SetReplacesTheWholeList) {
   const Case c =
       parse_case(obstacle_case("[]"), "test.json",

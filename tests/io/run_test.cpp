@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -257,6 +258,51 @@ TEST(Run, WritesTheObstaclesItsSolverUses) {
   o.out = plain / "out";
   run_case(parse_case(kSmallSeed, "small_seed", {"time.end=0.05"}), o);
   EXPECT_FALSE(fs::exists(o.out / "obstacles.vtp"));
+}
+
+// A moving obstacle's motion is the case's, so the run writes OUT/obstacles.pvd with an entry at
+// every frame time: one file per place it stands (frames while it rests share one), the samples
+// displaced as the solver moves them; view.py reads that series; a new run into the folder
+// removes the earlier run's obstacle frames.
+TEST(Run, AMovingObstacleIsASeriesOfItsPlacesAtTheFrameTimes) {
+  Case c = parse_case(kSmallSeed, "small_seed",
+                      {R"(obstacles=[{"type": "box", "min": [2, 0, 0], "max": [2.5, 0.5, 2],
+                                      "velocity": [0, 2, 0], "start": 0.05, "stop": 0.15}])",
+                       "time.end=0.3"});
+  TempDir dir("run_moving");
+  RunOptions o;
+  o.out = dir / "out";
+  run_case(c, o);
+  const std::vector<PvdEntry> e = parse_pvd(o.out / "obstacles.pvd");
+  const std::vector<double> t = frame_times(c.scene.time);  // 0, 0.05, ..., 0.3
+  ASSERT_EQ(e.size(), t.size());
+  const ObstacleDef& ob = c.scene.obstacles[0];
+  const std::size_t n = ob.shape->sample_surface(c.scene.particles.spacing).size();
+  std::set<std::string> files;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    EXPECT_DOUBLE_EQ(e[k].time, t[k]);
+    files.insert(e[k].file);
+    const Particles p = read_particles(o.out / e[k].file);
+    ASSERT_EQ(p.size(), n) << e[k].file;
+    const Vec3 d = ob.displacement(t[k]);
+    for (const Vec3& x : p.position)
+      ASSERT_LT(std::abs(ob.shape->signed_distance(x - d, nullptr)), 1e-5f) << e[k].file;
+  }
+  // At rest at 0 and 0.05, moving at 0.1 and 0.15, at rest from 0.15 on: 3 places.
+  EXPECT_EQ(files.size(), 3u);
+  EXPECT_EQ(e[0].file, e[1].file);
+  EXPECT_EQ(e[3].file, e.back().file);
+  std::stringstream text;
+  text << std::ifstream(o.out / "view.py").rdbuf();
+  EXPECT_NE(text.str().find("obstacles.pvd"), std::string::npos);
+  // A new run with a still obstacle into the same folder leaves no obstacle series behind.
+  run_case(parse_case(kSmallSeed, "small_seed",
+                      {R"(obstacles=[{"type": "box", "min": [2, 0, 0], "max": [2.5, 0.5, 2]}])",
+                       "time.end=0.05"}),
+           o);
+  EXPECT_FALSE(fs::exists(o.out / "obstacles.pvd"));
+  for (const std::string& f : files) EXPECT_FALSE(fs::exists(o.out / f)) << f;
+  EXPECT_TRUE(fs::exists(o.out / "obstacles.vtp"));
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // reference files, the front and height gauges on synthetic particle sets, the error measures,
 // and the case scaled to a resolution.
 #include "io/validate.h"
+#include "solver/simulation.h"
 
 #include <gtest/gtest.h>
 
@@ -339,6 +340,38 @@ TEST(DamBreakValidationCase, OverridesWinAndBadSettingsAreCaseErrors) {
   EXPECT_NE(error_of(st).find("gravity"), std::string::npos) << error_of(st);
   st.overrides = {"time.dtt=1"};
   EXPECT_NE(error_of(st).find("time.dtt"), std::string::npos) << error_of(st);
+}
+
+// --gate-speed V: a plate one spacing thick, its face half a spacing in front of the column at
+// every resolution (so the column keeps every particle), lifted at V until it has risen the
+// tank's height; the column and the walls are the same as without it.
+TEST(DamBreakValidationCase, AGateHoldsTheColumnAndIsLiftedAtItsSpeed) {
+  const double a = 0.05715;
+  for (int r : {8, 24}) {
+    DamBreakSettings st;
+    st.resolution = r;
+    st.gate_speed = 1.5;
+    const Case c = dam_break_validation_case(st);
+    ASSERT_EQ(c.scene.obstacles.size(), 1u);
+    const ObstacleDef& g = c.scene.obstacles[0];
+    const double s = a / r;
+    EXPECT_EQ(g.type, "box");
+    EXPECT_FLOAT_EQ(g.box.min.x, float(a + 0.5 * s));
+    EXPECT_FLOAT_EQ(g.box.max.x, float(a + 1.5 * s));
+    EXPECT_EQ(g.box.min.y, c.scene.domain.min.y);
+    EXPECT_EQ(g.box.max.y, c.scene.domain.max.y);
+    EXPECT_EQ(g.box.min.z, c.scene.domain.min.z);
+    EXPECT_EQ(g.box.max.z, c.scene.domain.max.z);
+    EXPECT_EQ(g.velocity.y, 1.5f);
+    EXPECT_EQ(g.start, 0.0);
+    EXPECT_NEAR(g.stop, (c.scene.domain.max.y - c.scene.domain.min.y) / 1.5, 1e-6);
+    // The solver keeps every lattice point of the column (none is within a spacing of the gate).
+    EXPECT_EQ(Simulation(c.scene, 1).particles().size(), std::size_t(r) * 2 * r * r);
+  }
+  DamBreakSettings st;
+  EXPECT_TRUE(dam_break_validation_case(st).scene.obstacles.empty());
+  st.gate_speed = -1;
+  EXPECT_NE(error_of(st).find("--gate-speed -1: out of range"), std::string::npos) << error_of(st);
 }
 
 TEST(ValidationCsv, ColumnsAndTheExperimentInterpolated) {

@@ -34,7 +34,7 @@ TEST(Models, SeedSceneRunsNoOptionalModel) {
                   Model::SurfaceTension, Model::BoundaryParticles, Model::ObstacleGuard,
                   Model::Emitters, Model::AdaptiveStep, Model::LeapFrog, Model::DivergenceFreeSPH,
                   Model::CubicSplineKernel, Model::WendlandKernel, Model::DoublePrecision,
-                  Model::GradientCorrection, Model::WallDrag}) {
+                  Model::GradientCorrection, Model::WallDrag, Model::MovingObstacles}) {
     EXPECT_EQ(m.count(x), 0) << sph::model_name(x);
     EXPECT_EQ(m.time(x), 0.0) << sph::model_name(x);
   }
@@ -465,6 +465,7 @@ TEST(Models, FluidFlowsAroundASphereObstacle) {
   EXPECT_GE(deepest, 0.0);
   EXPECT_GT(spread, 0.05);  // the block was 0.06 m wide: it spread beyond its own half-width
   EXPECT_GT(sim.model_stats().count(Model::ObstacleGuard), 0);
+  EXPECT_EQ(sim.model_stats().count(Model::MovingObstacles), 0);  // a still one is sampled once
 }
 
 }  // namespace
