@@ -488,7 +488,12 @@ class Reader {
     if (o.contains("velocity"))
       d.velocity = read_vec3(k + ".velocity", o["velocity"], "m/s", coord);
     if (o.contains("start")) d.start = read_number(k + ".start", o["start"], "s", Range{0, 1e7});
-    if (o.contains("stop")) d.stop = read_number(k + ".stop", o["stop"], "s", Range{0, 1e30});
+    if (o.contains("stop")) {  // a double: 1e30 ("never") is not a float's
+      if (!o["stop"].is_number())
+        fail(k + ".stop must be a number (s), got " + type_name(o["stop"]) + " " + show(o["stop"]));
+      check_range(k + ".stop", o["stop"].get<double>(), "s", Range{0, 1e30});
+      d.stop = o["stop"].get<double>();
+    }
     if (!(d.start < d.stop))
       fail(k + ": start = " + num(d.start) + " s must be below stop = " + num(d.stop) + " s");
     if (!d.moves() && (o.contains("start") || o.contains("stop")))
@@ -715,6 +720,20 @@ void check_consistency(const Case& c, const Reader& r) {
              Reader::num(s.wall_friction) +
              ": the boundary friction holds every boundary particle at rest, so it is allowed "
              "only with walls.friction = 0 when an obstacle moves");
+    if (s.obstacles[i].moves() && s.fluid.pressure_solver == "dfsph")
+      r.fail("obstacles[" + std::to_string(i) +
+             "].velocity with fluid.pressure_solver = \"dfsph\": DFSPH's solves hold every "
+             "boundary particle at rest, so a moving obstacle needs fluid.pressure_solver = "
+             "\"wcsph\"");
+    // The guard and the boundary particles see the obstacle where it is at each step's end: it
+    // must not jump through the fluid's layers between two steps.
+    const double step_move = double(length(s.obstacles[i].velocity)) * s.time.dt;
+    if (step_move > 0.5 * s.particles.spacing)
+      r.fail("obstacles[" + std::to_string(i) + "].velocity = " +
+             Reader::num(length(s.obstacles[i].velocity)) + " m/s moves it " +
+             Reader::num(step_move) + " m in a step of time.dt = " + Reader::num(s.time.dt) +
+             " s: allowed at most half a spacing (" + Reader::num(0.5f * s.particles.spacing) +
+             " m) per step; lower time.dt or the speed");
   }
   if (s.particles.support_radius < s.particles.spacing)
     r.fail("particles.support_radius = " + Reader::num(s.particles.support_radius) +
@@ -874,7 +893,10 @@ class Writer {
       } else {  // the path as resolved (absolute), so the written case reads from anywhere
         j["file"] = o.file, j["scale"] = clean(o.scale), j["translate"] = vec(o.translate);
       }
-      if (o.moves()) j["velocity"] = vec(o.velocity), j["start"] = o.start, j["stop"] = o.stop;
+      if (o.moves()) {
+        j["velocity"] = vec(o.velocity), j["start"] = o.start;
+        if (o.stop < 1e30) j["stop"] = o.stop;  // the default, "never", is left out
+      }
       a.push_back(j);
     }
     at(k) = a;
@@ -940,9 +962,16 @@ class Describer {
   void obstacles(const std::string& k, std::vector<ObstacleDef>& v, const char* unit,
                  const char* doc) {
     line(k, std::to_string(v.size()) + " obstacle(s)", unit, "", doc);
-    for (std::size_t i = 0; i < v.size(); ++i)
+    for (std::size_t i = 0; i < v.size(); ++i) {
       out << "  " << k << "[" << i << "]  "
-          << (v[i].shape ? v[i].shape->describe() : v[i].type + " (no shape)") << "\n";
+          << (v[i].shape ? v[i].shape->describe() : v[i].type + " (no shape)");
+      if (v[i].moves())
+        out << ", moving at [" << Reader::num(v[i].velocity.x) << ", "
+            << Reader::num(v[i].velocity.y) << ", " << Reader::num(v[i].velocity.z)
+            << "] m/s from t = " << Reader::num(v[i].start) << " s"
+            << (v[i].stop < 1e30 ? " to " + Reader::num(v[i].stop) + " s" : std::string(" on"));
+      out << "\n";
+    }
   }
 
  private:

@@ -200,6 +200,7 @@ std::size_t remove_earlier_run(const fs::path& out) {
   for (const fs::path& f : list_checkpoints(out))
     if (looks_like_checkpoint(f)) remove(f);
   fs::remove(out / "checkpoints", ec);  // only when empty
+  fs::remove(out / "obstacles", ec);    // only when empty
   {
     std::ifstream in(out / "check.csv");
     std::string head;

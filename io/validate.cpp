@@ -423,6 +423,10 @@ Case dam_break_validation_case(const DamBreakSettings& st) {
     throw CaseError("--gate-speed " + exact(st.gate_speed) +
                     ": out of range; the gate's lift speed in m/s, 0 (no gate) to 1000");
   if (st.gate_speed > 0.0) {
+    for (const std::string& o : st.overrides)
+      if (o.rfind("obstacles=", 0) == 0)
+        throw CaseError("--gate-speed " + exact(st.gate_speed) + " with --set " + o +
+                        ": the gate is the validation's obstacle list; give one or the other");
     const Box& d = base.scene.domain;
     const double x0 = d.min.x + col.a + 0.5 * s, height = double(d.max.y) - d.min.y;
     sets.push_back("obstacles=[{\"type\": \"box\", \"min\": [" + exact(x0) + ", " +

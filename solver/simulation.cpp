@@ -158,6 +158,10 @@ void Simulation::sample_boundary() {
       throw std::invalid_argument(
           "walls.friction > 0 with a moving obstacle: the boundary friction holds every boundary "
           "particle at rest; use walls.friction = 0 (or walls.drag_coefficient for the walls)");
+    if (dfsph_)
+      throw std::invalid_argument(
+          "a moving obstacle with fluid.pressure_solver = \"dfsph\": its solves hold every "
+          "boundary particle at rest; use \"wcsph\"");
     wall_samples_ = pts;
     obstacle_samples_.assign(scene_.obstacles.size(), {});
     placed_.assign(scene_.obstacles.size(), Vec3{});

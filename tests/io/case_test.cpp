@@ -710,6 +710,28 @@ TEST(CaseObstacles, AnyObstacleMayMoveWithAVelocityFromStartToStop) {
   EXPECT_NO_THROW(parse_case(obstacle_case(gate).insert(obstacle_case(gate).size() - 1,
                                                         R"(, "walls": {"particles": true})"),
                              "ok.json"));
+  // DFSPH's solves hold the samples at rest: refused with a moving obstacle.
+  EXPECT_CONTAINS(err(gate, R"({"particles": true}, "fluid": {"pressure_solver": "dfsph"})"),
+                  "obstacles[0].velocity with fluid.pressure_solver = \"dfsph\"");
+  // More than half a spacing (0.025 m) per step (time.dt 0.0005 s by default): 60 m/s.
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
+                           "velocity": [0, 60, 0]}])"),
+                  "obstacles[0].velocity = 60 m/s moves it 0.03 m in a step of time.dt = 0.0005 "
+                  "s: allowed at most half a spacing (0.025 m) per step");
+  // Without a stop it moves on: the written case leaves "stop" out and reads back.
+  const Case open_ended = parse_case(
+      obstacle_case(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
+                         "velocity": [0, 1, 0]}])"),
+      "open.json");
+  EXPECT_EQ(open_ended.scene.obstacles[0].stop, 1e30);
+  const std::string written = resolved_json(open_ended);
+  EXPECT_EQ(written.find("\"stop\""), std::string::npos);
+  const Case reread = parse_case(written, "reread.json");
+  EXPECT_EQ(reread.scene.obstacles[0].stop, 1e30);
+  expect_same_vec(reread.scene.obstacles[0].velocity, {0, 1, 0}, "velocity");
+  // sph info shows the motion.
+  EXPECT_CONTAINS(describe_parameters(c), "moving at [0, 1.5, 0] m/s from t = 0.1 s to 0.5 s");
+  EXPECT_CONTAINS(describe_parameters(open_ended), "moving at [0, 1, 0] m/s from t = 0 s on");
 }
 
 TEST(CaseObstacles, SetReplacesTheWholeList) {

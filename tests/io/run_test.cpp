@@ -302,6 +302,7 @@ TEST(Run, AMovingObstacleIsASeriesOfItsPlacesAtTheFrameTimes) {
            o);
   EXPECT_FALSE(fs::exists(o.out / "obstacles.pvd"));
   for (const std::string& f : files) EXPECT_FALSE(fs::exists(o.out / f)) << f;
+  EXPECT_FALSE(fs::exists(o.out / "obstacles"));  // nor its emptied folder
   EXPECT_TRUE(fs::exists(o.out / "obstacles.vtp"));
 }
 

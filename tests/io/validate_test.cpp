@@ -370,6 +370,11 @@ TEST(DamBreakValidationCase, AGateHoldsTheColumnAndIsLiftedAtItsSpeed) {
   }
   DamBreakSettings st;
   EXPECT_TRUE(dam_break_validation_case(st).scene.obstacles.empty());
+  st.gate_speed = 2;
+  st.overrides = {R"(obstacles=[])"};
+  EXPECT_NE(error_of(st).find("--gate-speed 2 with --set obstacles=[]"), std::string::npos)
+      << error_of(st);
+  st.overrides = {};
   st.gate_speed = -1;
   EXPECT_NE(error_of(st).find("--gate-speed -1: out of range"), std::string::npos) << error_of(st);
 }

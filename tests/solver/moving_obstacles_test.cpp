@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <tuple>
 #include <vector>
 
@@ -130,17 +131,17 @@ TEST(MovingObstacles, ALiftedGateReleasesTheColumn) {
   // closest 0.0025 m (the radius).
   EXPECT_LT(held, lo.x);
   EXPECT_GT(front, hi.x + 0.02);
-  EXPECT_GE(deepest, 0.0);
+  EXPECT_GE(deepest, 0.9 * sc.particles.radius);
   EXPECT_GT(sim.model_stats().count(Model::MovingObstacles), 0);
 }
 
 // A state saved while the gate moves, restored into a new simulation, continues bit for bit as
 // the run that saved it (the gate is placed from the time, not carried along), with leap-frog and
-// with DFSPH.
+// with the trapezoid step. DFSPH refuses a moving obstacle (its solves hold the samples at rest).
 TEST(MovingObstacles, ARestoredStateContinuesAsTheRunDid) {
-  for (const char* solver : {"wcsph", "dfsph"}) {
+  for (const char* integrator : {"leapfrog", "trapezoid"}) {
     sph::SceneDef sc = column_scene();
-    sc.fluid.pressure_solver = solver;
+    sc.time.integrator = integrator;
     sc.obstacles = {
         box_obstacle({0.0525f, 0.0f, 0.0f}, {0.0575f, 0.15f, 0.03f}, {0, 1.0f, 0}, 0.005, 0.2)};
     sph::resolve(sc);
@@ -152,11 +153,16 @@ TEST(MovingObstacles, ARestoredStateContinuesAsTheRunDid) {
     for (int k = 0; k < 100; ++k) a.step(1e-4), b.step(1e-4);
     ASSERT_EQ(a.particles().size(), b.particles().size());
     for (std::size_t i = 0; i < a.particles().size(); ++i) {
-      ASSERT_EQ(a.particles().position[i], b.particles().position[i]) << solver << " " << i;
-      ASSERT_EQ(a.particles().velocity[i], b.particles().velocity[i]) << solver << " " << i;
+      ASSERT_EQ(a.particles().position[i], b.particles().position[i]) << integrator << " " << i;
+      ASSERT_EQ(a.particles().velocity[i], b.particles().velocity[i]) << integrator << " " << i;
     }
-    EXPECT_EQ(samples(a), samples(b)) << solver;
+    EXPECT_EQ(samples(a), samples(b)) << integrator;
   }
+  sph::SceneDef sc = column_scene();
+  sc.fluid.pressure_solver = "dfsph";
+  sc.obstacles = {box_obstacle({0.0525f, 0.0f, 0.0f}, {0.0575f, 0.15f, 0.03f}, {0, 1.0f, 0})};
+  sph::resolve(sc);
+  EXPECT_THROW(sph::Simulation(sc, 1), std::invalid_argument);
 }
 
 // A floor plate rising at 0.2 m/s under a resting layer of fluid lifts it: the fluid takes the
