@@ -308,12 +308,17 @@ int cmd_info(const std::string& case_file, const std::vector<std::string>& sets,
   std::cout << "case " << s.name << " (" << case_file << ")\n\nparameters (resolved):\n"
             << sph::io::describe_parameters(c);
   sph::Simulation sim(s, threads);
+  // The solver's own count: the blocks' lattice without the points an obstacle leaves out.
+  const std::size_t n0 = sim.particles().size(), lattice = sph::io::particle_count(s);
   sim.step(std::min(s.time.dt, 1e-9));  // one tiny step: every buffer at its working size
   sim.evaluate();
   const std::size_t n = sim.particles().size();
-  const std::size_t n0 = sph::io::particle_count(s);
   std::cout << "\nparticles: " << n0 << " at t = 0 (mass " << s.fluid.particle_mass << " kg each, "
-            << s.fluid.particle_mass * double(n0) << " kg in all)\n";
+            << s.fluid.particle_mass * double(n0) << " kg in all)";
+  if (n0 < lattice)
+    std::cout << "; the blocks' lattice has " << lattice << ", of which " << lattice - n0
+              << " lie inside or closer than a spacing to an obstacle and are left out";
+  std::cout << "\n";
   for (std::size_t q = 0; q < s.emitters.size(); ++q) {
     const sph::EmitterDef& e = s.emitters[q];
     const double disc = double(sph::emitter_disc(e, s.particles.spacing).size());

@@ -718,8 +718,8 @@ void check_consistency(const Case& c, const Reader& r) {
     if (s.obstacles[i].moves() && s.wall_friction > 0.0f)
       r.fail("obstacles[" + std::to_string(i) + "].velocity with walls.friction = " +
              Reader::num(s.wall_friction) +
-             ": the boundary friction holds every boundary particle at rest, so it is allowed "
-             "only with walls.friction = 0 when an obstacle moves");
+             ": the boundary friction holds every boundary particle at rest, so a moving "
+             "obstacle needs walls.friction = 0");
     if (s.obstacles[i].moves() && s.fluid.pressure_solver == "dfsph")
       r.fail("obstacles[" + std::to_string(i) +
              "].velocity with fluid.pressure_solver = \"dfsph\": DFSPH's solves hold every "

@@ -413,14 +413,15 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
         for (const ObstacleDef& ob : c.scene.obstacles)
           if (ob.shape)
             for (const Vec3& x : ob.shape->sample_surface(c.scene.particles.spacing))
-              samples.add(x + ob.displacement(t), {});
+              samples.add(x + ob.displacement(t), ob.velocity_at(t));
         return samples;
       };
       write_particles(samples_at(0.0), o.out / "obstacles.vtp", ParticleFormat::Vtp,
                       c.output.compress);
       if (moving) {
         // Their motion is the case's, known in advance: obstacles.pvd lists them at every frame
-        // time, one file per place they stand (a frame where none moved reuses the last file).
+        // time, one file per place and velocity (a frame where none moved reuses the last file);
+        // each sample's velocity is its obstacle's.
         fs::create_directories(o.out / "obstacles", ec);
         if (ec)
           throw IoError((o.out / "obstacles").string() + ": cannot create it: " + ec.message());
@@ -430,7 +431,8 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
         const std::vector<double> at = frame_times(c.scene.time);
         for (std::size_t k = 0; k < at.size(); ++k) {
           std::vector<Vec3> place;
-          for (const ObstacleDef& ob : c.scene.obstacles) place.push_back(ob.displacement(at[k]));
+          for (const ObstacleDef& ob : c.scene.obstacles)
+            place.push_back(ob.displacement(at[k])), place.push_back(ob.velocity_at(at[k]));
           if (file.empty() || place != last) {
             file = "obstacles/" + frame_file_name(k, "vtp");
             write_particles(samples_at(at[k]), o.out / file, ParticleFormat::Vtp,

@@ -427,6 +427,26 @@ Case dam_break_validation_case(const DamBreakSettings& st) {
       if (o.rfind("obstacles=", 0) == 0)
         throw CaseError("--gate-speed " + exact(st.gate_speed) + " with --set " + o +
                         ": the gate is the validation's obstacle list; give one or the other");
+    // What the gate needs of the case, said in terms of --gate-speed (the obstacle it becomes is
+    // sph's, not the user's --set).
+    std::vector<std::string> without = sets;
+    without.insert(without.end(), st.overrides.begin(), st.overrides.end());
+    const Case plain = parse_case(kDamBreakCaseJson, source, without);
+    const std::string gate = "--gate-speed " + exact(st.gate_speed);
+    if (plain.scene.wall_friction > 0.0f)
+      throw CaseError(gate + " with walls.friction = " + exact(plain.scene.wall_friction) +
+                      ": a moving gate needs walls.friction = 0 (the boundary friction holds "
+                      "every boundary particle at rest)");
+    if (plain.scene.fluid.pressure_solver != "wcsph")
+      throw CaseError(gate + " with fluid.pressure_solver = \"" +
+                      plain.scene.fluid.pressure_solver +
+                      "\": a moving gate needs \"wcsph\" (DFSPH's solves hold the boundary at rest)");
+    const double fastest = 0.5 * s / plain.scene.time.dt;
+    if (st.gate_speed > fastest)
+      throw CaseError(gate + ": too fast for the step; at most " + exact(std::floor(100 * fastest) / 100) +
+                      " m/s at --resolution " + std::to_string(r) + " (time.dt = " +
+                      exact(plain.scene.time.dt) +
+                      " s: the gate may rise at most half a spacing per step)");
     const Box& d = base.scene.domain;
     const double x0 = d.min.x + col.a + 0.5 * s, height = double(d.max.y) - d.min.y;
     sets.push_back("obstacles=[{\"type\": \"box\", \"min\": [" + exact(x0) + ", " +

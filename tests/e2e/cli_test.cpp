@@ -359,6 +359,15 @@ TEST_F(Cli, InfoReportsLimitsAndWarnsWhenDtExceedsOne) {
   ASSERT_EQ(warn.status, 0) << warn.out;
   EXPECT_NE(warn.out.find("warning: time.dt = 0.05 s exceeds"), std::string::npos) << warn.out;
   EXPECT_EQ(run(kSph + " info " + seed() + " --set nope=1").status, 2);
+  // With an obstacle over the column's last layer (16 x 32 points at x = 0.0554 m, 3.5 mm off
+  // its face): the count is the solver's, after those lattice points are left out.
+  const Result blocked = run(kSph + " info " + (kSource / "cases/dam_break.json").string() +
+                             " --set 'obstacles=[{\"type\": \"box\", \"min\": [0.0589, 0, 0], "
+                             "\"max\": [0.0625, 0.17145, 0.05715]}]'");
+  ASSERT_EQ(blocked.status, 0) << blocked.out;
+  EXPECT_NE(blocked.out.find("particles: 7680 at t = 0"), std::string::npos) << blocked.out;
+  EXPECT_NE(blocked.out.find("the blocks' lattice has 8192, of which 512"), std::string::npos)
+      << blocked.out;
 }
 
 TEST_F(Cli, SurfaceRunCheckAndResurfaceAgree) {

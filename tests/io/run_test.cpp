@@ -287,10 +287,12 @@ TEST(Run, AMovingObstacleIsASeriesOfItsPlacesAtTheFrameTimes) {
     const Vec3 d = ob.displacement(t[k]);
     for (const Vec3& x : p.position)
       ASSERT_LT(std::abs(ob.shape->signed_distance(x - d, nullptr)), 1e-5f) << e[k].file;
+    for (const Vec3& u : p.velocity) ASSERT_EQ(u, ob.velocity_at(t[k])) << e[k].file;
   }
-  // At rest at 0 and 0.05, moving at 0.1 and 0.15, at rest from 0.15 on: 3 places.
-  EXPECT_EQ(files.size(), 3u);
-  EXPECT_EQ(e[0].file, e[1].file);
+  // At rest at 0, starting (moving, not yet moved) at 0.05, moving at 0.1, at rest from 0.15 on: 4
+  // places and velocities.
+  EXPECT_EQ(files.size(), 4u);
+  EXPECT_NE(e[0].file, e[1].file);
   EXPECT_EQ(e[3].file, e.back().file);
   std::stringstream text;
   text << std::ifstream(o.out / "view.py").rdbuf();

@@ -374,7 +374,18 @@ TEST(DamBreakValidationCase, AGateHoldsTheColumnAndIsLiftedAtItsSpeed) {
   st.overrides = {R"(obstacles=[])"};
   EXPECT_NE(error_of(st).find("--gate-speed 2 with --set obstacles=[]"), std::string::npos)
       << error_of(st);
+  st.overrides = {"walls.friction=1"};
+  EXPECT_NE(error_of(st).find("--gate-speed 2 with walls.friction = 1: a moving gate needs "
+                              "walls.friction = 0"),
+            std::string::npos)
+      << error_of(st);
+  // Half a spacing per step: 0.5 (a / 16) / 6e-5 s = 29.76 m/s at R = 16.
   st.overrides = {};
+  st.gate_speed = 60;
+  EXPECT_NE(error_of(st).find("--gate-speed 60: too fast for the step; at most 29.76 m/s at "
+                              "--resolution 16"),
+            std::string::npos)
+      << error_of(st);
   st.gate_speed = -1;
   EXPECT_NE(error_of(st).find("--gate-speed -1: out of range"), std::string::npos) << error_of(st);
 }
