@@ -440,10 +440,12 @@ Case dam_break_validation_case(const DamBreakSettings& st) {
     if (plain.scene.fluid.pressure_solver != "wcsph")
       throw CaseError(gate + " with fluid.pressure_solver = \"" +
                       plain.scene.fluid.pressure_solver +
-                      "\": a moving gate needs \"wcsph\" (DFSPH's solves hold the boundary at rest)");
+                      "\": a moving gate needs \"wcsph\" (DFSPH's solves hold the boundary "
+                      "at rest)");
     const double fastest = 0.5 * s / plain.scene.time.dt;
     if (st.gate_speed > fastest)
-      throw CaseError(gate + ": too fast for the step; at most " + exact(std::floor(100 * fastest) / 100) +
+      throw CaseError(gate + ": too fast for the step; at most " +
+                      exact(std::floor(100 * fastest) / 100) +
                       " m/s at --resolution " + std::to_string(r) + " (time.dt = " +
                       exact(plain.scene.time.dt) +
                       " s: the gate may rise at most half a spacing per step)");
