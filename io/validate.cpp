@@ -152,7 +152,7 @@ std::string plot_script(const DamBreakValidation& v) {
     << "height_note = \"RMS error, tau <= 3: " << sig(v.height.rms, 3) << " ("
     << sig(100 * v.height.rms_relative, 3) << "%)\"\n"
     << "delay = " << sig(v.front_delayed.delay, 4) << "\ndelay_note = \"same, started dT = "
-    << sig(v.front_delayed.delay, 3) << " later (the gate's lift): "
+    << sig(v.front_delayed.delay, 3) << " later (a fitted release delay): "
     << sig(100 * v.front_delayed.error.rms_relative, 3) << "%\"\n"
     << R"PY(T, Z, tau, H = [], [], [], []
 with open(os.path.join(here, "validation.csv")) as f:

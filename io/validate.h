@@ -106,8 +106,9 @@ struct CurveError {
 };
 CurveError compare(const Curve& simulated, const Curve& experiment, double x_max);
 
-// The experiment's release delay: Martin & Moyce's gate took a moment to lift, so their column
-// started later than a simulated one released at t = 0 (../shared/reference/README.md). The
+// The experiment's release delay: ../shared/reference/README.md puts the measured fronts' early
+// lag on the gate taking a moment to lift (a gate modelled as a lifted obstacle makes the
+// simulated front lead more, not less: README, sph validate), so this is a fit, not a model. The
 // delay d >= 0 (in the curve's x unit) that, applied to the simulation (y_sim(x - d), its first
 // value before x = d: the column still at rest), gives the lowest RMS relative error against
 // the experiment over 0 < x <= x_max, searched on 0, step, 2 step, ... up to d_max; and the
