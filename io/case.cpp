@@ -52,7 +52,7 @@ std::string show(const json& j) {
 const char* type_name(const json& j) {
   switch (j.type()) {
     case json::value_t::null:
-      return "null";
+      return "JSON";  // "got JSON null", not "got null null"
     case json::value_t::boolean:
       return "a boolean";
     case json::value_t::string:

@@ -702,6 +702,9 @@ TEST(CaseObstacles, AnyObstacleMayMoveWithAVelocityFromStartToStop) {
                            "velocity": [0, 1, 0], "start": -1}])"),
                   "obstacles[0].start = -1 is out of range");
   EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
+                           "velocity": [0, 1, 0], "stop": null}])"),
+                  "obstacles[0].stop must be a number (s), got JSON null");
+  EXPECT_CONTAINS(err(R"([{"type": "box", "min": [0.3, 0, 0], "max": [0.35, 1, 1],
                            "velocty": [0, 1, 0]}])"),
                   "unknown key obstacles[0].velocty (did you mean velocity?)");
   EXPECT_CONTAINS(err(gate, R"({"particles": true, "friction": 0.5})"),
