@@ -144,6 +144,8 @@ void describe(V& v, Case& c) {
              "sigma of Mueller's colour-field force (water 0.0728)");
     v.number("surface_tension.threshold", s.surface_tension.threshold, "1", Range{0, 1e3},
              "|grad c| above threshold / h marks the surface");
+    v.text("surface_tension.walls", s.surface_tension.walls, {"none", "fluid"},
+           "boundary particles in the colour field: none (a wall looks like a surface) or fluid");
   }
   v.text("output.format", c.output.format, {"vtp", "vtu"}, "particle file format");
   v.boolean("output.compress", c.output.compress, "zlib-compress the binary arrays");

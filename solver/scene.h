@@ -99,6 +99,10 @@ struct SurfaceTensionDef {
   bool enabled = false;
   float coefficient = 0.0728f;  // sigma, N/m (water-air: 0.0728)
   float threshold = 0.1f;       // |n| threshold times h, 1 (Müller's l, made resolution-free)
+  // "none": the colour field c = sum_j V_j W counts fluid particles only, so fluid at a wall sees
+  // a surface there too (Müller's, the default). "fluid": boundary particles count as fluid
+  // (their volumes psi_b / rho0), so a wall is no surface and only the free surface is pulled.
+  std::string walls = "none";
 };
 
 // A nozzle that adds fluid: discs of particles on a square lattice of the particle spacing, in

@@ -734,6 +734,11 @@ void Simulation::compute_accelerations([[maybe_unused]] const K& kernel) {
   const float c6 = kernels_.poly6_constant();
   const float sigma = scene_.surface_tension.coefficient;
   const float n_min = scene_.surface_tension.threshold / h;
+  [[maybe_unused]] const bool tension_walls =
+      Tension && scene_.surface_tension.walls == "fluid" && !bx_.empty();
+  [[maybe_unused]] const Vec3* bx = bx_.data();
+  [[maybe_unused]] const float* psi = bpsi_.data();
+  [[maybe_unused]] const float inv_rho0 = 1.0f / scene_.fluid.rest_density;
   const float tiny2 = 1e-12f * kernels_.h2;
   const Vec3 g = scene_.gravity;
   // Coincident particles have no separation direction: push them apart along a fixed axis,
@@ -912,6 +917,20 @@ void Simulation::compute_accelerations([[maybe_unused]] const K& kernel) {
       }
 #endif
       if constexpr (Tension) {
+        if (tension_walls) {  // surface_tension.walls = "fluid": the samples' colour too
+          uint32_t rb[UniformGrid::kMaxRuns], re[UniformGrid::kMaxRuns];
+          const int runs = bgrid_.runs(Vec3{xi, yi, zi}, rb, re);
+          for (int r = 0; r < runs; ++r)
+            for (uint32_t b = rb[r]; b < re[r]; ++b) {
+              const float dx = xi - bx[b].x, dy = yi - bx[b].y, dz = zi - bx[b].z;
+              const float r2 = dx * dx + dy * dy + dz * dz;
+              if (r2 >= h2) continue;
+              const float d = h2 - r2, vb = psi[b] * inv_rho0;
+              const float gw = -6.0f * c6 * d * d * vb;
+              nx += gw * dx, ny += gw * dy, nz += gw * dz;
+              lap += -6.0f * c6 * d * (3.0f * h2 - 7.0f * r2) * vb;
+            }
+        }
         lap += -18.0f * c6 * h2 * h2 * m_rhoi;  // self term of the Laplacian (r = 0)
         const float nn = std::sqrt(nx * nx + ny * ny + nz * nz);
         if (nn > n_min) {

@@ -435,6 +435,49 @@ TEST(Models, SurfaceTensionRoundsACubeInZeroGravity) {
   EXPECT_GT(without, 0.99);
 }
 
+// surface_tension.walls: with Müller's fluid-only colour field a fluid layer resting on a floor
+// sees a surface at the floor as well as at the top, and its bottom layer is pulled; with the
+// boundary particles counted as fluid ("fluid") only the free surface is. Measured on a block 8
+// layers deep over the floor, wall to wall, no gravity: the tension's share of the bottom
+// layer's acceleration (with it minus without it), away from the side walls.
+TEST(Models, SurfaceTensionWallsAsFluidPullOnlyAtTheFreeSurface) {
+  auto bottom_pull = [](const char* walls) {
+    auto accel = [&](bool tension) {
+      sph::SceneDef sc = tank(0.1f, 0.04f, 0.005f);
+      sc.gravity = {0, 0, 0};
+      sc.fluid.equation_of_state = "tait";
+      sc.fluid.pressure_force = "symmetric";
+      sc.wall_particles = true;
+      sc.surface_tension.enabled = tension;
+      sc.surface_tension.coefficient = 0.0728f;
+      sc.surface_tension.walls = walls;
+      sph::resolve(sc);
+      sph::Simulation sim(sc, 1);
+      sim.evaluate();
+      std::map<int32_t, sph::Vec3> a;
+      const sph::Particles& p = sim.particles();
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const sph::Vec3 x = p.position[i];
+        if (x.y < 0.005f && x.x > 0.02f && x.x < 0.08f && x.z > 0.02f && x.z < 0.08f)
+          a[p.id[i]] = p.acceleration[i];
+      }
+      return a;
+    };
+    const auto on = accel(true), off = accel(false);
+    double worst = 0;
+    for (const auto& [id, x] : on) worst = std::max(worst, double(sph::length(x - off.at(id))));
+    return worst;
+  };
+  const double none = bottom_pull("none"), fluid = bottom_pull("fluid");
+  std::printf("surface tension's pull on the bottom layer: %.4g m/s^2 with walls none, %.4g with "
+              "walls fluid\n",
+              none, fluid);
+  // Measured: 2.912 m/s^2 (0.3 g) with "none"; exactly 0 with "fluid" (|n| stays below the
+  // threshold in the bottom layer, so no force is applied at all).
+  EXPECT_GT(none, 1.0);
+  EXPECT_EQ(fluid, 0.0);
+}
+
 // A block falling onto a sphere obstacle flows around it: no particle ever gets inside the
 // sphere, and the fluid is deflected sideways.
 TEST(Models, FluidFlowsAroundASphereObstacle) {
