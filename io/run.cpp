@@ -402,18 +402,22 @@ RunReport execute(const Case& c, const RunOptions& o, ResumePoint* resume) {
 
   if (!resume) {
     write_file_atomic(o.out / "case.json", resolved_json(c, provenance(o.version, c)));
-    bool moving = false;
-    for (const ObstacleDef& ob : c.scene.obstacles) moving = moving || (ob.shape && ob.moves());
+    const bool moving = any_obstacle_moves(c.scene);
     write_file_atomic(o.out / "view.py",
                       view_script(c.surface_enabled, !c.scene.obstacles.empty(), moving));
     if (!c.scene.obstacles.empty()) {
       // The obstacles as the solver sees them: their boundary particles, points on the surfaces.
+      // Each surface sampled once (a mesh's sampling is not free), displaced per frame.
+      std::vector<std::vector<Vec3>> surface(c.scene.obstacles.size());
+      for (std::size_t i = 0; i < surface.size(); ++i)
+        if (c.scene.obstacles[i].shape)
+          surface[i] = c.scene.obstacles[i].shape->sample_surface(c.scene.particles.spacing);
       auto samples_at = [&](double t) {
         Particles samples;
-        for (const ObstacleDef& ob : c.scene.obstacles)
-          if (ob.shape)
-            for (const Vec3& x : ob.shape->sample_surface(c.scene.particles.spacing))
-              samples.add(x + ob.displacement(t), ob.velocity_at(t));
+        for (std::size_t i = 0; i < surface.size(); ++i)
+          for (const Vec3& x : surface[i])
+            samples.add(x + c.scene.obstacles[i].displacement(t),
+                        c.scene.obstacles[i].velocity_at(t));
         return samples;
       };
       write_particles(samples_at(0.0), o.out / "obstacles.vtp", ParticleFormat::Vtp,

@@ -248,8 +248,7 @@ SurfaceRunReport surface_series(const fs::path& out, const SurfaceDef& def, int 
   // view.py as sph run wrote it for a run without a surface now shows the surface too; one the
   // user edited is left alone.
   const bool obstacles = !scene.obstacles.empty();
-  bool moving = false;
-  for (const ObstacleDef& ob : scene.obstacles) moving = moving || (ob.shape && ob.moves());
+  const bool moving = any_obstacle_moves(scene);
   std::ostringstream script;
   script << std::ifstream(out / "view.py", std::ios::binary).rdbuf();
   if (script.str() == view_script(false, obstacles, moving)) {

@@ -31,6 +31,11 @@ double lattice_density_sum(double spacing, double support_radius, KernelKind kin
   return sum;
 }
 
+bool any_obstacle_moves(const SceneDef& scene) {
+  return std::any_of(scene.obstacles.begin(), scene.obstacles.end(),
+                     [](const ObstacleDef& o) { return o.shape && o.moves(); });
+}
+
 double expected_max_speed(const SceneDef& scene) {
   const double g = length(scene.gravity);
   double v = length(scene.particles.initial_velocity);

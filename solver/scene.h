@@ -235,6 +235,9 @@ void resolve(SceneDef& scene);
 double lattice_density_sum(double spacing, double support_radius,
                            KernelKind kind = KernelKind::Muller);
 
+// Whether any of the scene's obstacles moves (ObstacleDef::velocity).
+bool any_obstacle_moves(const SceneDef& scene);
+
 // The fastest speed the scene is expected to reach, m/s: free fall from the top of the fluid
 // (blocks and emitters) to the domain's floor, the initial speed, the emitters' speeds.
 double expected_max_speed(const SceneDef& scene);

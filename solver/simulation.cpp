@@ -151,8 +151,7 @@ void Simulation::sample_boundary() {
     }
     wall_samples = pts.size();
   }
-  moving_ = false;
-  for (const ObstacleDef& o : scene_.obstacles) moving_ = moving_ || (o.shape && o.moves());
+  moving_ = any_obstacle_moves(scene_);
   if (moving_) {
     if (scene_.wall_friction > 0.0f)
       throw std::invalid_argument(
